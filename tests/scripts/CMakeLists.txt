@@ -2,7 +2,7 @@
 # s2_search.py; docs/tissue-analysis.md) on synthetic outputs with known
 # answers; s2_search.py runs against a stand-in cardem (fake_cardem.py).
 set(CARDEM_PYTHON /usr/bin/python3)
-foreach(t cv tissue_png)
+foreach(t cv tissue_png s2_search)
   add_test(NAME scripts_${t}
            COMMAND ${CARDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py)
   set_tests_properties(scripts_${t} PROPERTIES TIMEOUT 60 LABELS "scripts" ENVIRONMENT "${CARDEM_TEST_ENV}")
