@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "sim_impl.h"
+#include "tissue.h"
 
 size_t cdm_sim_field_id(const cdm_sim *sim, const char *name)
 {
@@ -101,6 +102,42 @@ static int host_parallel_for(void *hctx, size_t n, cardem_range_fn fn, void *arg
     return 0;
 }
 
+static const cardem_tissue *host_tissue(void *hctx)
+{
+    cdm_instance *in = hctx;
+    return cdm_tissue_view(in->sim->tissue);
+}
+
+static const cardem_graph *host_graph(void *hctx)
+{
+    cdm_instance *in = hctx;
+    if (!in->sim->graph)
+        host_error(hctx, CARDEM_ELINK,
+                   "needs the neighbour graph, which no mechanics module publishes; add static_grid (or dem) "
+                   "to stages.mechanics");
+    return in->sim->graph;
+}
+
+static int host_publish_graph(void *hctx, const cardem_graph *g)
+{
+    cdm_instance *in = hctx;
+    cdm_sim *sim = in->sim;
+    if (in->mod.desc->stage != CARDEM_STAGE_MECHANICS)
+        return host_error(hctx, CARDEM_ELINK, "published a neighbour graph, which only mechanics modules may (a bug "
+                                              "in the module)");
+    if (sim->graph_owner && sim->graph_owner != in)
+        return host_error(hctx, CARDEM_ELINK, "publishes a neighbour graph, but %s already does; keep one mechanics "
+                                              "module that owns the graph",
+                          sim->graph_owner->name);
+    if (!g || g->n_cells != sim->n_cells || !g->offsets || (g->offsets[g->n_cells] && !g->neighbours))
+        return host_error(hctx, CARDEM_EINVAL, "published a graph that does not cover the %zu cells (a bug in the "
+                                               "module)",
+                          sim->n_cells);
+    sim->graph = g;
+    sim->graph_owner = in;
+    return 0;
+}
+
 void cdm_host_init(cdm_sim *sim)
 {
     cardem_host *h = &sim->host;
@@ -113,4 +150,7 @@ void cdm_host_init(cdm_sim *sim)
     h->field_in = host_field_in;
     h->field_out = host_field_out;
     h->parallel_for = host_parallel_for;
+    h->tissue = host_tissue;
+    h->graph = host_graph;
+    h->publish_graph = host_publish_graph;
 }

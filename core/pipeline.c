@@ -2,6 +2,7 @@
  * its schema, every value typed and range-checked, with the file, line and
  * column of the offending text in each message. */
 #include "pipeline.h"
+#include "tissue.h"
 
 #include <libgen.h>
 #include <math.h>
@@ -173,6 +174,21 @@ static int get_range(const cdm_ynode *n, const char *what, size_t out[2], cdm_er
     return 0;
 }
 
+static int get_um_range(const cdm_ynode *n, const char *what, double out[2], cdm_err *err)
+{
+    if (n->kind != CDM_YSEQ || n->n != 2)
+        return cdm_err_at(err, CARDEM_EINVAL, n->mark, "%s must be a list [from, to) of two lengths in um", what);
+    for (int i = 0; i < 2; i++) {
+        int rc = cdm_yscalar_double(n->items[i], what, "um", &out[i], err);
+        if (rc)
+            return rc;
+    }
+    if (!(out[1] > out[0]))
+        return cdm_err_at(err, CARDEM_EINVAL, n->mark, "%s = [%g, %g) is empty; write [from, to) with from < to", what,
+                          out[0], out[1]);
+    return 0;
+}
+
 /* Intervals of simulated time must be whole numbers of steps, so that
  * sampling and pulses fall on steps exactly. */
 static int check_whole_steps(const cdm_ynode *map, const char *key, double ms, double dt_ms, const char *what,
@@ -189,8 +205,8 @@ static int check_whole_steps(const cdm_ynode *map, const char *key, double ms, d
 
 static int parse_tissue(cdm_pipeline *p, const cdm_ynode *t, cdm_err *err)
 {
-    static const char *const keys[] = {"layout", "count", "cells_x", "cells_y", "cell_length_um", "cell_width_um",
-                                       "seed"};
+    static const char *const keys[] = {"layout",        "count", "cells_x",           "cells_y",   "cell_length_um",
+                                       "cell_width_um", "seed",  "particles_per_cell", "bond_gap_r"};
     int rc = cdm_ymap_check_keys(t, keys, COUNT(keys), "tissue", err);
     if (rc)
         return rc;
@@ -198,7 +214,7 @@ static int parse_tissue(cdm_pipeline *p, const cdm_ynode *t, cdm_err *err)
     cdm_mark lm;
     if ((rc = get_string(t, "layout", 1, &layout, &lm, "tissue", err)))
         return rc;
-    static const char *const layouts[] = {"cells", "grid"};
+    static const char *const layouts[] = {"cells", "grid", "fibres"};
     cdm_tissue_spec *ts = &p->tissue;
     long count = 0, nx = 0, ny = 0, seed = 1;
     if (strcmp(layout, "cells") == 0) {
@@ -209,10 +225,10 @@ static int parse_tissue(cdm_pipeline *p, const cdm_ynode *t, cdm_err *err)
             rc = get_long(t, "count", 1, 1, 100000000L, &count, "tissue", err);
         nx = count;
         ny = 1;
-    } else if (strcmp(layout, "grid") == 0) {
-        ts->layout = CDM_LAYOUT_GRID;
+    } else if (strcmp(layout, "grid") == 0 || strcmp(layout, "fibres") == 0) {
+        ts->layout = layout[0] == 'g' ? CDM_LAYOUT_GRID : CDM_LAYOUT_FIBRES;
         if (cdm_ymap_get(t, "count"))
-            rc = cdm_err_at(err, CARDEM_EINVAL, t->mark, "layout 'grid' takes cells_x and cells_y, not 'count'");
+            rc = cdm_err_at(err, CARDEM_EINVAL, t->mark, "layout '%s' takes cells_x and cells_y, not 'count'", layout);
         if (!rc)
             rc = get_long(t, "cells_x", 1, 1, 100000, &nx, "tissue", err);
         if (!rc)
@@ -221,7 +237,7 @@ static int parse_tissue(cdm_pipeline *p, const cdm_ynode *t, cdm_err *err)
             rc = cdm_err_at(err, CARDEM_EINVAL, t->mark, "tissue of %ld x %ld cells exceeds 1e8 cells", nx, ny);
     } else {
         const char *near = cdm_nearest(layout, layouts, COUNT(layouts));
-        rc = cdm_err_at(err, CARDEM_EINVAL, lm, "unknown tissue layout '%s'%s%s%s; this build has: cells, grid",
+        rc = cdm_err_at(err, CARDEM_EINVAL, lm, "unknown tissue layout '%s'%s%s%s; this build has: cells, grid, fibres",
                         layout, near ? " (did you mean '" : "", near ? near : "", near ? "'?)" : "");
     }
     free(layout);
@@ -237,6 +253,27 @@ static int parse_tissue(cdm_pipeline *p, const cdm_ynode *t, cdm_err *err)
         (rc = get_long(t, "seed", 0, 0, 0x7fffffffL, &seed, "tissue", err)))
         return rc;
     ts->seed = (uint64_t)seed;
+    long ppc = 9;
+    ts->bond_gap_r = 0.25;
+    if (ts->layout == CDM_LAYOUT_CELLS) {
+        const cdm_ynode *k = cdm_ymap_get(t, "particles_per_cell") ? cdm_ymap_get(t, "particles_per_cell")
+                                                                   : cdm_ymap_get(t, "bond_gap_r");
+        if (k)
+            return cdm_err_at(err, CARDEM_EINVAL, k->key_mark,
+                              "layout 'cells' has no clumps or bonds; remove '%s' or use layout grid or fibres",
+                              k->key);
+    }
+    /* Brocklehurst et al. 2017 section 2.3: 9 particles per cell, bonds at a
+     * surface gap <= 0.25 r. */
+    if ((rc = get_long(t, "particles_per_cell", 0, 1, 255, &ppc, "tissue", err)) ||
+        (rc = get_double(t, "bond_gap_r", "1", 0, 0, 2, &ts->bond_gap_r, "tissue", err)))
+        return rc;
+    ts->particles_per_cell = (unsigned)ppc;
+    if (ts->layout != CDM_LAYOUT_CELLS && ts->cell_length_um < ts->cell_width_um)
+        return cdm_err_at(err, CARDEM_EINVAL, t->mark,
+                          "tissue: cell_length_um = %g is shorter than cell_width_um = %g; a clump of discs of "
+                          "diameter the width needs length >= width",
+                          ts->cell_length_um, ts->cell_width_um);
     return 0;
 }
 
@@ -254,8 +291,8 @@ static int parse_time(cdm_pipeline *p, const cdm_ynode *t, cdm_err *err)
 static int parse_selector(const cdm_pipeline *p, const cdm_ynode *n, const char *what, int allow_except,
                           cdm_selector *s, cdm_err *err)
 {
-    static const char *const keys[] = {"all", "index_range", "x_cells", "y_cells", "cells", "map", "label",
-                                       "all_except"};
+    static const char *const keys[] = {"all",   "index_range", "x_cells", "y_cells", "x_um",
+                                       "y_um",  "cells",       "map",     "label",   "all_except"};
     memset(s, 0, sizeof *s);
     s->mark = n->mark;
     int rc = cdm_ymap_check_keys(n, keys, allow_except ? COUNT(keys) : COUNT(keys) - 1, what, err);
@@ -292,7 +329,23 @@ static int parse_selector(const cdm_pipeline *p, const cdm_ynode *n, const char 
             return rc;
         s->has_y = xy = 1;
     }
-    kinds += xy;
+    int xy_um = 0;
+    if ((v = cdm_ymap_get(n, "x_um"))) {
+        snprintf(w, sizeof w, "%s.x_um", what);
+        if ((rc = get_um_range(v, w, s->x_um, err)))
+            return rc;
+        s->has_x_um = xy_um = 1;
+    }
+    if ((v = cdm_ymap_get(n, "y_um"))) {
+        snprintf(w, sizeof w, "%s.y_um", what);
+        if ((rc = get_um_range(v, w, s->y_um, err)))
+            return rc;
+        s->has_y_um = xy_um = 1;
+    }
+    if (xy && xy_um)
+        return cdm_err_at(err, CARDEM_EINVAL, n->mark, "%s: give the region in cells (x_cells/y_cells) or in "
+                          "micrometres (x_um/y_um), not both", what);
+    kinds += xy + xy_um;
     if ((v = cdm_ymap_get(n, "cells"))) {
         snprintf(w, sizeof w, "%s.cells", what);
         if (v->kind != CDM_YSEQ || v->n == 0)
@@ -337,11 +390,11 @@ static int parse_selector(const cdm_pipeline *p, const cdm_ynode *n, const char 
     }
     if (kinds != 1)
         return cdm_err_at(err, CARDEM_EINVAL, n->mark,
-                          "%s must name its cells one way: all, index_range, x_cells/y_cells, cells, map+label or "
+                          "%s must name its cells one way: all, index_range, x_cells/y_cells, x_um/y_um, cells, map+label or "
                           "all_except (found %d)",
                           what, kinds);
-    if ((s->has_x || s->has_y) && p->tissue.layout != CDM_LAYOUT_GRID && s->has_y)
-        return cdm_err_at(err, CARDEM_EINVAL, n->mark, "%s: y_cells needs a grid layout", what);
+    if (s->has_y && p->tissue.layout == CDM_LAYOUT_CELLS)
+        return cdm_err_at(err, CARDEM_EINVAL, n->mark, "%s: y_cells needs a grid or fibres layout", what);
     return 0;
 }
 
@@ -785,7 +838,8 @@ static int read_map(const cdm_pipeline *p, const cdm_selector *sel, unsigned cha
     return rc;
 }
 
-static int fill_mask(const cdm_pipeline *p, const cdm_selector *sel, unsigned char *mask, cdm_err *err)
+static int fill_mask(const cdm_pipeline *p, const cdm_tissue *geo, const cdm_selector *sel, unsigned char *mask,
+                     cdm_err *err)
 {
     const cdm_tissue_spec *t = &p->tissue;
     size_t N = t->n_cells;
@@ -805,6 +859,23 @@ static int fill_mask(const cdm_pipeline *p, const cdm_selector *sel, unsigned ch
                               t->cells_x, t->cells_y);
         for (size_t y = y0; y < y1; y++)
             memset(mask + y * t->cells_x + x0, 1, x1 - x0);
+    } else if (sel->has_x_um || sel->has_y_um) {
+        if (!geo)
+            return cdm_err_at(err, CARDEM_EINVAL, sel->mark, "x_um/y_um cannot be used here (no tissue layout)");
+        double box[4];
+        cdm_tissue_bbox(geo, box);
+        double x0 = sel->has_x_um ? sel->x_um[0] : box[0], x1 = sel->has_x_um ? sel->x_um[1] : box[1];
+        double y0 = sel->has_y_um ? sel->y_um[0] : box[2], y1 = sel->has_y_um ? sel->y_um[1] : box[3];
+        double tol = 1e-9 * fmax(box[1], box[3]);
+        if (x0 < box[0] - tol || x1 > box[1] + tol || y0 < box[2] - tol || y1 > box[3] + tol)
+            return cdm_err_at(err, CARDEM_EINVAL, sel->mark,
+                              "region x [%g, %g) y [%g, %g) um reaches outside the tissue, x [%g, %g) y [%g, %g) um; "
+                              "keep it inside",
+                              x0, x1, y0, y1, box[0], box[1], box[2], box[3]);
+        const cardem_tissue *v = cdm_tissue_view(geo);
+        for (size_t c = 0; c < N; c++)
+            if (v->x_um[c] >= x0 && v->x_um[c] < x1 && v->y_um[c] >= y0 && v->y_um[c] < y1)
+                mask[c] = 1;
     } else if (sel->list) {
         for (size_t i = 0; i < sel->n_list; i++) {
             if (mask[sel->list[i]])
@@ -823,7 +894,7 @@ static int fill_mask(const cdm_pipeline *p, const cdm_selector *sel, unsigned ch
             while (j < p->n_pops && strcmp(p->pops[j].name, sel->all_except[k]) != 0)
                 j++;
             memset(other, 0, N);
-            int rc = fill_mask(p, &p->pops[j].sel, other, err);
+            int rc = fill_mask(p, geo, &p->pops[j].sel, other, err);
             if (rc) {
                 free(other);
                 return rc;
@@ -837,13 +908,14 @@ static int fill_mask(const cdm_pipeline *p, const cdm_selector *sel, unsigned ch
     return 0;
 }
 
-int cdm_select_cells(const cdm_pipeline *p, const cdm_selector *sel, size_t **cells, size_t *n, cdm_err *err)
+int cdm_select_cells(const cdm_pipeline *p, const cdm_tissue *geo, const cdm_selector *sel, size_t **cells, size_t *n,
+                     cdm_err *err)
 {
     size_t N = p->tissue.n_cells;
     unsigned char *mask = calloc(N, 1);
     if (!mask)
         return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
-    int rc = fill_mask(p, sel, mask, err);
+    int rc = fill_mask(p, geo, sel, mask, err);
     size_t count = 0;
     for (size_t i = 0; i < N; i++)
         count += mask[i];

@@ -14,8 +14,9 @@
 
 /** Tissue layouts available in this build. */
 typedef enum {
-    CDM_LAYOUT_CELLS = 0, /**< `count` independent cells in a row */
-    CDM_LAYOUT_GRID = 1   /**< cells_x by cells_y cells, row-major, y up */
+    CDM_LAYOUT_CELLS = CARDEM_LAYOUT_CELLS,  /**< `count` independent cells in a row */
+    CDM_LAYOUT_GRID = CARDEM_LAYOUT_GRID,    /**< cells_x fibres of cells_y cells, row-major, y up */
+    CDM_LAYOUT_FIBRES = CARDEM_LAYOUT_FIBRES /**< the grid with a seeded random offset per fibre */
 } cdm_layout;
 
 /** The tissue section. */
@@ -27,6 +28,8 @@ typedef struct {
     double cell_length_um; /**< cell length (along y, the fibre) */
     double cell_width_um;  /**< cell width (along x) */
     uint64_t seed;         /**< seed of every random stream of the run */
+    unsigned particles_per_cell; /**< discs per clump (grid, fibres) */
+    double bond_gap_r;     /**< bonding rule: surface gap <= bond_gap_r * radius */
 } cdm_tissue_spec;
 
 /** A set of cells, as written (resolved by cdm_select_cells). */
@@ -39,6 +42,10 @@ typedef struct {
     size_t x_range[2];       /**< half-open column range */
     int has_y;               /**< y_cells: [a, b) */
     size_t y_range[2];       /**< half-open row range */
+    int has_x_um;            /**< x_um: [a, b) on cell centres */
+    double x_um[2];          /**< its bounds */
+    int has_y_um;            /**< y_um: [a, b) on cell centres */
+    double y_um[2];          /**< its bounds */
     size_t *list;            /**< cells: [i, j, ...] */
     size_t n_list;           /**< entries in list */
     char *map_file;          /**< map: text file, one integer label per cell */
@@ -139,9 +146,12 @@ int cdm_pipeline_load(cdm_pipeline *p, const char *path, const char *const *sets
 /** Free everything. */
 void cdm_pipeline_free(cdm_pipeline *p);
 
-/** Resolve a selector to a sorted list of cells (populations for
- *  all_except may be NULL when not allowed). */
-int cdm_select_cells(const cdm_pipeline *p, const cdm_selector *sel, size_t **cells, size_t *n, cdm_err *err);
+/** Resolve a selector to a sorted list of cells. `tissue` (the laid-out
+ *  tissue: cell centres and bounding box) is needed by x_um/y_um selectors
+ *  and may be NULL otherwise. */
+struct cdm_tissue;
+int cdm_select_cells(const cdm_pipeline *p, const struct cdm_tissue *tissue, const cdm_selector *sel, size_t **cells,
+                     size_t *n, cdm_err *err);
 
 /** 1 if key of an instance mapping belongs to the core (module, params,
  *  population, every, initial_state), 0 if it is a module parameter. */

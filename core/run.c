@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "sim_impl.h"
+#include "tissue.h"
 
 #ifndef CARDEM_VERSION
 #define CARDEM_VERSION "unknown"
@@ -84,6 +85,8 @@ static void update_stimuli(cdm_sim *sim, double t_ms)
 
 /* ---- output ------------------------------------------------------------- */
 
+static int write_tissue(cdm_sim *sim);
+
 static int write_meta(cdm_sim *sim)
 {
     cdm_output *o = sim->out;
@@ -131,9 +134,84 @@ static int write_meta(cdm_sim *sim)
         for (size_t i = 0; i < d->n_params; i++)
             rc |= cdm_output_attr_double(o, pg, d->params[i].name, in->params[i]);
     }
-    rc |= cdm_output_write_array(o, "/tissue/x_um", sim->x_um, sim->n_cells, "um");
-    rc |= cdm_output_write_array(o, "/tissue/y_um", sim->y_um, sim->n_cells, "um");
+    rc |= write_tissue(sim);
     return rc ? CARDEM_EIO : 0;
+}
+
+/* /tissue: the layout (centres, fibre and row of each cell, fibre offsets)
+ * and the bonding-rule graph's degrees, enough to draw and analyse. */
+static int write_tissue(cdm_sim *sim)
+{
+    cdm_output *o = sim->out;
+    const cardem_tissue *t = cdm_tissue_view(sim->tissue);
+    const cardem_graph *g = cdm_tissue_graph(sim->tissue);
+    static const char *const layouts[] = {"cells", "grid", "fibres"};
+    size_t N = sim->n_cells;
+    int rc = cdm_output_attr_string(o, "/tissue", "layout", layouts[t->layout]);
+    rc |= cdm_output_attr_double(o, "/tissue", "cells_x", (double)t->cells_x);
+    rc |= cdm_output_attr_double(o, "/tissue", "cells_y", (double)t->cells_y);
+    rc |= cdm_output_attr_double(o, "/tissue", "cell_length_um", t->cell_length_um);
+    rc |= cdm_output_attr_double(o, "/tissue", "cell_width_um", t->cell_width_um);
+    rc |= cdm_output_attr_double(o, "/tissue", "particles_per_cell", (double)t->particles_per_cell);
+    rc |= cdm_output_attr_double(o, "/tissue", "particle_radius_um", t->particle_radius_um);
+    rc |= cdm_output_attr_double(o, "/tissue", "bond_gap_r", t->bond_gap_factor);
+    rc |= cdm_output_attr_double(o, "/tissue", "n_bonds", (double)t->n_bonds);
+    rc |= cdm_output_attr_double(o, "/tissue", "max_degree", (double)g->max_degree);
+    rc |= cdm_output_write_array(o, "/tissue/x_um", sim->x_um, N, "um");
+    rc |= cdm_output_write_array(o, "/tissue/y_um", sim->y_um, N, "um");
+    rc |= cdm_output_write_array(o, "/tissue/fibre_offset_um", t->fibre_offset_um, t->cells_x, "um");
+    double *v = malloc((N ? N : 1) * sizeof *v);
+    if (!v)
+        return CARDEM_ENOMEM;
+    for (size_t c = 0; c < N; c++)
+        v[c] = (double)(c % t->cells_x);
+    rc |= cdm_output_write_array(o, "/tissue/fibre", v, N, "1");
+    for (size_t c = 0; c < N; c++)
+        v[c] = (double)(c / t->cells_x);
+    rc |= cdm_output_write_array(o, "/tissue/row", v, N, "1");
+    for (size_t c = 0; c < N; c++)
+        v[c] = (double)(g->offsets[c + 1] - g->offsets[c]);
+    rc |= cdm_output_write_array(o, "/tissue/degree", v, N, "1");
+    free(v);
+    return rc;
+}
+
+/* /analysis/<module>[@<population>]/<state>: what analysis modules found,
+ * per cell over the whole tissue (NaN outside the population), written at
+ * the end of the run, also of one stopped early. */
+static int write_analysis(cdm_sim *sim)
+{
+    int rc = 0;
+    double *v = NULL;
+    for (size_t k = 0; k < sim->n_inst && !rc; k++) {
+        const cdm_instance *in = &sim->inst[k];
+        if (in->mod.desc->stage != CARDEM_STAGE_ANALYSIS)
+            continue;
+        if (!v && !(v = malloc(sim->n_cells * sizeof *v)))
+            return CARDEM_ENOMEM;
+        char g[256];
+        snprintf(g, sizeof g, "/analysis/%s%s%s", in->mod.desc->name, in->spec->population ? "@" : "",
+                 in->spec->population ? in->spec->population : "");
+        for (size_t i = 0; i < in->n_states && !rc; i++) {
+            const cardem_state_array *sa = &in->states[i];
+            char path[400];
+            snprintf(path, sizeof path, "%s/%s", g, sa->name);
+            if (sa->per_cell && sa->length == in->n_cells) {
+                for (size_t c = 0; c < sim->n_cells; c++)
+                    v[c] = NAN;
+                for (size_t c = 0; c < in->n_cells; c++)
+                    v[in->cells[c]] = sa->data[c];
+                rc = cdm_output_write_array(sim->out, path, v, sim->n_cells, sa->unit);
+            } else {
+                rc = cdm_output_write_array(sim->out, path, sa->data, sa->length, sa->unit);
+            }
+        }
+        const cardem_module_desc *d = in->mod.desc;
+        for (size_t i = 0; i < d->n_params && !rc; i++)
+            rc = cdm_output_attr_double(sim->out, g, d->params[i].name, in->params[i]);
+    }
+    free(v);
+    return rc;
 }
 
 static int add_trace(cdm_sim *sim, cdm_probe *pr, const char *path, const char *unit, const double *src)
@@ -364,6 +442,9 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
     progress(sim, t0, 1);
     stage_times(sim);
     if (sim->out) {
+        int arc = write_analysis(sim);
+        if (arc && !rc)
+            rc = cdm_errf(err, arc, "%s: %s while writing the analysis results", sim->output_path, cdm_strerror(arc));
         cdm_err cerr = {0};
         int crc = cdm_output_close(sim->out, &cerr);
         sim->out = NULL;

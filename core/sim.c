@@ -11,6 +11,7 @@
 
 #include "params.h"
 #include "sim_impl.h"
+#include "tissue.h"
 
 #define NO_WRITER SIZE_MAX
 
@@ -92,11 +93,11 @@ static int resolve_population(cdm_sim *sim, cdm_instance *in, cdm_err *err)
     const cdm_pipeline *p = sim->p;
     if (!in->spec->population) {
         cdm_selector all = {.mark = in->spec->mark, .all = 1};
-        return cdm_select_cells(p, &all, &in->cells, &in->n_cells, err);
+        return cdm_select_cells(p, sim->tissue, &all, &in->cells, &in->n_cells, err);
     }
     for (size_t i = 0; i < p->n_pops; i++)
         if (strcmp(p->pops[i].name, in->spec->population) == 0)
-            return cdm_select_cells(p, &p->pops[i].sel, &in->cells, &in->n_cells, err);
+            return cdm_select_cells(p, sim->tissue, &p->pops[i].sel, &in->cells, &in->n_cells, err);
     return cdm_err_at(err, CARDEM_EINVAL, in->spec->population_mark, "unknown population '%s'", in->spec->population);
 }
 
@@ -317,12 +318,12 @@ static int resolve_stimuli(cdm_sim *sim, cdm_err *err)
             size_t j = 0;
             while (strcmp(p->pops[j].name, s->population) != 0)
                 j++;
-            rc = cdm_select_cells(p, &p->pops[j].sel, &st->cells, &st->n_cells, err);
+            rc = cdm_select_cells(p, sim->tissue, &p->pops[j].sel, &st->cells, &st->n_cells, err);
         } else if (s->has_region) {
-            rc = cdm_select_cells(p, &s->region, &st->cells, &st->n_cells, err);
+            rc = cdm_select_cells(p, sim->tissue, &s->region, &st->cells, &st->n_cells, err);
         } else {
             cdm_selector all = {.mark = s->mark, .all = 1};
-            rc = cdm_select_cells(p, &all, &st->cells, &st->n_cells, err);
+            rc = cdm_select_cells(p, sim->tissue, &all, &st->cells, &st->n_cells, err);
         }
         if (rc)
             return rc;
@@ -408,16 +409,6 @@ static int checkpoint_options(cdm_sim *sim, cdm_err *err)
 
 /* ---- build -------------------------------------------------------------- */
 
-static void layout_positions(cdm_sim *sim)
-{
-    const cdm_tissue_spec *t = &sim->p->tissue;
-    for (size_t i = 0; i < sim->n_cells; i++) {
-        size_t ix = i % t->cells_x, iy = i / t->cells_x;
-        sim->x_um[i] = (ix + 0.5) * t->cell_width_um;
-        sim->y_um[i] = (iy + 0.5) * t->cell_length_um;
-    }
-}
-
 int cdm_sim_build(cdm_sim **out, cdm_pipeline *p, const cdm_modpath *mp, const cdm_run_options *opt, cdm_err *err)
 {
     cdm_sim *sim = calloc(1, sizeof *sim);
@@ -429,17 +420,16 @@ int cdm_sim_build(cdm_sim **out, cdm_pipeline *p, const cdm_modpath *mp, const c
     sim->err = err;
     sim->threads = opt->threads > 0 ? opt->threads : omp_get_num_procs();
     sim->n_cells = p->tissue.n_cells;
-    sim->x_um = malloc(sim->n_cells * sizeof *sim->x_um);
-    sim->y_um = malloc(sim->n_cells * sizeof *sim->y_um);
-    if (!sim->x_um || !sim->y_um)
-        return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
-    layout_positions(sim);
+    int rc = cdm_tissue_build(&p->tissue, &sim->tissue, err);
+    if (rc)
+        return rc;
+    sim->x_um = cdm_tissue_view(sim->tissue)->x_um;
+    sim->y_um = cdm_tissue_view(sim->tissue)->y_um;
     cdm_host_init(sim);
 
     sim->inst = calloc(p->n_inst + 1, sizeof *sim->inst);
     if (!sim->inst)
         return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
-    int rc = 0;
     for (size_t k = 0; k < p->n_inst && !rc; k++) {
         cdm_instance *in = &sim->inst[k];
         in->spec = &p->inst[k];
@@ -479,13 +469,23 @@ int cdm_sim_build(cdm_sim **out, cdm_pipeline *p, const cdm_modpath *mp, const c
                 in->mod.desc->ops.states(in->inst, in->states);
         }
     }
-    for (size_t k = 0; k < sim->n_inst && !rc; k++) {
-        cdm_instance *in = &sim->inst[k];
-        if (in->mod.desc->ops.init && (rc = in->mod.desc->ops.init(in->inst)) && !err->status)
-            cdm_err_at(err, rc, in->spec->mark, "%s: init failed: %s", in->name, cdm_strerror(rc));
-        if (!rc && in->spec->initial_state)
-            rc = cdm_initial_state_apply(in, err);
-    }
+    /* init writes each instance's initial fields; the modules that read
+     * other stages' values to set up (coupling: Vm, Cm; analysis: Vm) go
+     * after those that write them: ionic .. mechanics, then coupling, then
+     * analysis. */
+    for (int pass = 0; pass < 3 && !rc; pass++)
+        for (size_t k = 0; k < sim->n_inst && !rc; k++) {
+            cdm_instance *in = &sim->inst[k];
+            cardem_stage st = in->mod.desc->stage;
+            int want = st == CARDEM_STAGE_COUPLING ? 1 : st == CARDEM_STAGE_ANALYSIS ? 2 : 0;
+            if (want != pass)
+                continue;
+            sim->current = in;
+            if (in->mod.desc->ops.init && (rc = in->mod.desc->ops.init(in->inst)) && !err->status)
+                cdm_err_at(err, rc, in->spec->mark, "%s: init failed: %s", in->name, cdm_strerror(rc));
+            if (!rc && in->spec->initial_state)
+                rc = cdm_initial_state_apply(in, err);
+        }
     if (!rc)
         rc = resolve_stimuli(sim, err);
     if (!rc)
@@ -533,8 +533,7 @@ void cdm_sim_free(cdm_sim *sim)
     free(sim->probes);
     free(sim->snap_ids);
     free(sim->snap_fields);
-    free(sim->x_um);
-    free(sim->y_um);
+    cdm_tissue_free(sim->tissue);
     free(sim->output_path);
     free(sim->checkpoint_path);
     free(sim);

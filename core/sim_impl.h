@@ -63,7 +63,10 @@ struct cdm_sim {
     cdm_pipeline *p;              /**< the pipeline (not owned) */
     cdm_run_options opt;          /**< run options */
     size_t n_cells;               /**< cells */
-    double *x_um, *y_um;          /**< cell centres */
+    struct cdm_tissue *tissue;    /**< layout, bonds, bonding-rule graph */
+    const double *x_um, *y_um;    /**< cell centres (the tissue's) */
+    const cardem_graph *graph;    /**< graph published by mechanics, or NULL */
+    const cdm_instance *graph_owner; /**< who published it */
     cdm_field *fields;            /**< fields */
     size_t n_fields;              /**< entries */
     cdm_instance *inst;           /**< instances, in cycle order */

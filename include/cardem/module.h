@@ -11,6 +11,10 @@
  * Versioning: a module built against ABI major M, minor m loads in a core
  * with the same major and a minor >= m. Structs that may grow carry their
  * size or version in their first fields.
+ *
+ * History: 1.0 first ABI; 1.1 adds the tissue geometry (cardem_tissue),
+ * the neighbour graph (cardem_graph) and the host functions tissue, graph
+ * and publish_graph.
  */
 #ifndef CARDEM_MODULE_H
 #define CARDEM_MODULE_H
@@ -25,7 +29,7 @@ extern "C" {
 /** ABI major version: a change breaks every existing module. */
 #define CARDEM_ABI_MAJOR 1
 /** ABI minor version: additions that older modules do not see. */
-#define CARDEM_ABI_MINOR 0
+#define CARDEM_ABI_MINOR 1
 
 /** Name of the one symbol a module shared object exports. */
 #define CARDEM_MODULE_SYMBOL "cardem_module_descriptor"
@@ -138,6 +142,65 @@ typedef struct {
 } cardem_state_array;
 
 /* ------------------------------------------------------------------ */
+/* Tissue geometry and the neighbour graph (ABI 1.1)                   */
+/* ------------------------------------------------------------------ */
+
+struct cardem_graph;
+
+/** Tissue layouts. */
+typedef enum {
+    CARDEM_LAYOUT_CELLS = 0,  /**< independent cells, no geometry, no neighbours */
+    CARDEM_LAYOUT_GRID = 1,   /**< cells_x fibres of cells_y cells, no offsets */
+    CARDEM_LAYOUT_FIBRES = 2  /**< fibres with a seeded random offset each */
+} cardem_layout;
+
+/**
+ * The tissue as laid out by the core, before any motion (read-only).
+ *
+ * Cells of the grid and fibre layouts: cell index c = row * cells_x + fibre;
+ * fibres are vertical (the cell axis is +y); row 0 is the bottom of its
+ * fibre. Each cell is a clump of `particles_per_cell` discs of radius
+ * `particle_radius_um` whose centres lie on the cell axis, evenly spaced
+ * by `particle_spacing_um`, particle p at
+ *     (x[c], y[c] + (p - (particles_per_cell - 1) / 2) * particle_spacing_um),
+ * so the clump spans the cell length end to end. Bonds are the particle
+ * pairs of different cells whose surface gap is <= bond_gap_factor * r.
+ */
+typedef struct {
+    size_t size;                  /**< sizeof(cardem_tissue) in the core */
+    cardem_layout layout;         /**< layout kind */
+    size_t n_cells;               /**< cells */
+    size_t cells_x;               /**< fibres (columns) */
+    size_t cells_y;               /**< cells per fibre (rows) */
+    double cell_length_um;        /**< cell length, along the fibre (y) */
+    double cell_width_um;         /**< cell width (x) */
+    const double *x_um;           /**< [n_cells] cell centre x */
+    const double *y_um;           /**< [n_cells] cell centre y */
+    const double *fibre_offset_um; /**< [cells_x] vertical offset of each fibre */
+    uint32_t particles_per_cell;  /**< particles in a clump (0 for CELLS) */
+    double particle_radius_um;    /**< disc radius at the reference length */
+    double particle_spacing_um;   /**< distance of neighbouring centres in a clump */
+    double bond_gap_factor;       /**< bond when surface gap <= factor * radius */
+    size_t n_bonds;               /**< particle pairs bonded by the rule */
+    const uint32_t *bond_cell;    /**< [2 n_bonds] cells of bond b: 2b, 2b+1 (first < second) */
+    const uint8_t *bond_particle; /**< [2 n_bonds] their particle numbers */
+    const struct cardem_graph *bond_graph; /**< cells joined by >= 1 bond (what static_grid publishes) */
+} cardem_tissue;
+
+/**
+ * An undirected neighbour graph over all cells in compressed rows: the
+ * neighbours of cell c are neighbours[offsets[c] .. offsets[c+1]), sorted,
+ * without c itself; each pair appears in both rows.
+ */
+typedef struct cardem_graph {
+    size_t n_cells;               /**< rows */
+    const uint32_t *offsets;      /**< [n_cells + 1] */
+    const uint32_t *neighbours;   /**< [offsets[n_cells]] */
+    size_t max_degree;            /**< largest row length */
+    uint64_t version;             /**< changes whenever the graph changes */
+} cardem_graph;
+
+/* ------------------------------------------------------------------ */
 /* Host table: what the core offers a module.                          */
 /* ------------------------------------------------------------------ */
 
@@ -179,6 +242,19 @@ typedef struct cardem_host {
     double *(*field_out)(void *hctx, const char *name);
     /** Run fn over [0, n) in chunks on the core's threads; returns status. */
     int (*parallel_for)(void *hctx, size_t n, cardem_range_fn fn, void *arg);
+
+    /* ABI 1.1 */
+    /** The tissue layout and its bonds (valid for the run). */
+    const cardem_tissue *(*tissue)(void *hctx);
+    /** The neighbour graph published by the mechanics stage; NULL and an
+     *  error when no mechanics module publishes one. Valid from init on
+     *  (mechanics modules publish in create); check `version` each step if
+     *  the graph may change. */
+    const cardem_graph *(*graph)(void *hctx);
+    /** Publish (or republish after a change) the graph of the tissue; only
+     *  mechanics-stage instances may. The core keeps the pointer: the
+     *  caller keeps the arrays alive and bumps `version` on change. */
+    int (*publish_graph)(void *hctx, const cardem_graph *graph);
 } cardem_host;
 
 /* ------------------------------------------------------------------ */

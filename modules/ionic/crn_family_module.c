@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-const cardem_field_decl crn_family_fields[5] = {
+const cardem_field_decl crn_family_fields[6] = {
     {"I_stim", "pA", CARDEM_FIELD_READ,
      "stimulus current, positive depolarises (2 nA for 2 ms in the paper)"},
     {"I_gap", "pA", CARDEM_FIELD_READ_OPTIONAL,
@@ -19,6 +19,7 @@ const cardem_field_decl crn_family_fields[5] = {
      "stretch-activated membrane current, outward positive"},
     {"Vm", "mV", CARDEM_FIELD_WRITE, "membrane potential"},
     {"Cai", "mM", CARDEM_FIELD_WRITE, "myoplasmic free Ca2+"},
+    {"Cm", "pF", CARDEM_FIELD_WRITE, "membrane capacitance (the Cm_pF parameter; coupling needs it)"},
 };
 
 /** One population of CRN-family cells, states as structure of arrays. */
@@ -176,10 +177,13 @@ static int crn_family_bind(crn_family_instance *in)
     in->I_sac_pA = in->host->field_in(in->hctx, "I_sac");
     in->Vm_mV = in->host->field_out(in->hctx, "Vm");
     in->Cai_mM = in->host->field_out(in->hctx, "Cai");
-    if (!in->I_stim_pA || !in->Vm_mV || !in->Cai_mM) {
+    double *Cm_pF = in->host->field_out(in->hctx, "Cm");
+    if (!in->I_stim_pA || !in->Vm_mV || !in->Cai_mM || !Cm_pF) {
         in->Vm_mV = NULL;
         return CARDEM_ELINK; /* the host already recorded which field */
     }
+    for (size_t k = 0; k < in->n; ++k)
+        Cm_pF[in->cells[k]] = in->p.Cm_pF;
     return CARDEM_OK;
 }
 

@@ -61,7 +61,7 @@ typedef struct {
      "direct|table"}
 
 /** The fields every CRN-family module declares (same table for all). */
-extern const cardem_field_decl crn_family_fields[5];
+extern const cardem_field_decl crn_family_fields[6];
 
 /** create: check dt against the scheme's bound (crn_family_dt_max_ms),
  *  refusing with CARDEM_EUNSTABLE, the dt and the bound; warn above

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 
 #include "sim_impl.h"
+#include "tissue.h"
 #include "test_util.h"
 
 /* ---- helpers ------------------------------------------------------------ */
@@ -219,7 +220,7 @@ END_TEST
 START_TEST(bad_selectors)
 {
     refused(HEAD "populations:\n  left: {all: true, index_range: [0, 2]}\n" STAGES, 4, "{",
-            "populations.left must name its cells one way: all, index_range, x_cells/y_cells, cells, map+label or "
+            "populations.left must name its cells one way: all, index_range, x_cells/y_cells, x_um/y_um, cells, map+label or "
             "all_except (found 2)");
     refused(HEAD "populations:\n  left: {all: false}\n" STAGES, 4, "false",
             "populations.left: 'all: false' selects nothing; remove it");
@@ -234,7 +235,7 @@ START_TEST(bad_selectors)
     refused(HEAD "populations:\n  left: {label: 2}\n" STAGES, 4, "label",
             "populations.left: 'label' only goes with 'map'");
     refused(HEAD "populations:\n  left: {y_cells: [0, 1]}\n" STAGES, 4, "{",
-            "populations.left: y_cells needs a grid layout");
+            "populations.left: y_cells needs a grid or fibres layout");
     refused_set(HEAD "populations:\n  left: {map: nomap.txt, label: 1}\n" STAGES, NULL, 0, CARDEM_ENOTFOUND, NULL, 4,
                 "nomap", "populations.left.map: file 'nomap.txt' not found");
     tu_write("m.txt", "0 1 0 1 0 1 0 1\n");
@@ -440,7 +441,10 @@ static void expect_cells(const cdm_pipeline *p, const char *pop, const size_t *w
     ck_assert_msg(sel != NULL, "no population %s", pop);
     size_t *cells = NULL, n = 0;
     cdm_err err = {0};
-    ck_assert_msg(cdm_select_cells(p, sel, &cells, &n, &err) == 0, "%s: %s", pop, err.msg);
+    cdm_tissue *geo = NULL;
+    ck_assert_msg(cdm_tissue_build(&p->tissue, &geo, &err) == 0, "%s", err.msg);
+    ck_assert_msg(cdm_select_cells(p, geo, sel, &cells, &n, &err) == 0, "%s: %s", pop, err.msg);
+    cdm_tissue_free(geo);
     ck_assert_msg(n == n_want, "%s: %zu cells, expected %zu", pop, n, n_want);
     for (size_t i = 0; i < n; i++)
         ck_assert_msg(cells[i] == want[i], "%s: cell[%zu] = %zu, expected %zu", pop, i, cells[i], want[i]);
@@ -455,7 +459,10 @@ static void expect_select_error(const cdm_pipeline *p, const char *pop, const ch
             sel = &p->pops[i].sel;
     size_t *cells = NULL, n = 0;
     cdm_err err = {0};
-    ck_assert_int_eq(cdm_select_cells(p, sel, &cells, &n, &err), CARDEM_EINVAL);
+    cdm_tissue *geo = NULL;
+    ck_assert_msg(cdm_tissue_build(&p->tissue, &geo, &err) == 0, "%s", err.msg);
+    ck_assert_int_eq(cdm_select_cells(p, geo, sel, &cells, &n, &err), CARDEM_EINVAL);
+    cdm_tissue_free(geo);
     tu_assert_at(err.msg, p->path, sel->mark.line, sel->mark.col);
     tu_assert_has(err.msg, needle);
 }

@@ -53,9 +53,11 @@ static int record_error(void *hctx, int status, const char *fmt, ...)
     return status;
 }
 
-static const cardem_host create_host = {CARDEM_ABI_MAJOR, CARDEM_ABI_MINOR,
-                                        sizeof(cardem_host), quiet_log, record_error,
-                                        NULL, NULL, NULL};
+static const cardem_host create_host = {.abi_major = CARDEM_ABI_MAJOR,
+                                        .abi_minor = CARDEM_ABI_MINOR,
+                                        .size = sizeof(cardem_host),
+                                        .log = quiet_log,
+                                        .error = record_error};
 
 static int param_index(const cardem_module_desc *d, const char *name)
 {

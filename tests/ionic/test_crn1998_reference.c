@@ -394,9 +394,14 @@ static int fake_parallel_for(void *hctx, size_t n, cardem_range_fn fn, void *arg
     return CARDEM_OK;
 }
 
-static const cardem_host fake_host = {
-    CARDEM_ABI_MAJOR, CARDEM_ABI_MINOR, sizeof(cardem_host), fake_log,
-    fake_error, fake_field_in, fake_field_out, fake_parallel_for};
+static const cardem_host fake_host = {.abi_major = CARDEM_ABI_MAJOR,
+                                      .abi_minor = CARDEM_ABI_MINOR,
+                                      .size = sizeof(cardem_host),
+                                      .log = fake_log,
+                                      .error = fake_error,
+                                      .field_in = fake_field_in,
+                                      .field_out = fake_field_out,
+                                      .parallel_for = fake_parallel_for};
 
 static void default_param_values(const cardem_module_desc *d, double *v)
 {

@@ -5,7 +5,8 @@ set(CARDEM_TEST_MODULE_OUTPUT_DIR ${CMAKE_BINARY_DIR}/tests/modules)
 
 set(CARDEM_TEST_MODULES
   test_writer test_wrong_major test_newer_minor test_no_symbol test_bad_decl
-  test_reader_mismatch test_needs_field test_writer_coupling test_analysis_writes test_sl_writer)
+  test_reader_mismatch test_needs_field test_writer_coupling test_analysis_writes test_sl_writer
+  test_passive)
 
 # Targets are prefixed (testmod_) so they cannot clash with other targets;
 # the files keep the module names (test_writer.so, ...).

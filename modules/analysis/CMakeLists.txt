@@ -1,0 +1,1 @@
+cardem_add_module(activation SOURCES activation.c)

@@ -1,0 +1,1 @@
+cardem_add_module(gap_junction SOURCES gap_junction.c)
