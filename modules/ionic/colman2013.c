@@ -2,9 +2,9 @@
  * colman2013.c — cardem ionic module: the Colman et al. 2013 (J Physiol
  * 591:4249) human atrial cell model as far as it is public: the CRN 1998
  * model with Colman's membrane changes (INa conductance, Maleckar et al.
- * 2009 Ito and IKur, IKr/IKs/IK1/INab conductances, K_o 4.5 mM), CRN Ca2+
- * handling, the ten regional cell types and every factor and shift the AF
- * remodelling sets use. Equations: crn1998_model.c (kv_form Maleckar);
+ * 2009 Ito and IKur, IKr/IKs/IK1 conductances, K_o 4.5 mM, Nai 7.95 and
+ * Ki 143.103 mM), CRN's INab, INaK and Ca2+ handling, the ten regional
+ * cell types and every factor and shift the AF remodelling sets use. Equations: crn1998_model.c (kv_form Maleckar);
  * module-ABI operations: crn_family_module.c. Sources and what is unknown:
  * docs/models/colman2013.md.
  */
@@ -85,15 +85,21 @@ enum {
     P_COUNT
 };
 
-/* Na+ balance (docs/models/colman2013.md, "Na+ balance"): with g_Nab
- * 0.004 and CRN's INaK the dynamic Nai climbs for thousands of beats to
- * 27-29 mM; clamped, the cell has a steady state and the AF sets show
- * every single-cell change the study relies on. MSCSF's Colman-derived
- * models hold Nai and Ki constant too. */
+/* Na+ balance (docs/models/colman2013.md, "Na+ balance"): MSCSF's
+ * Colman model holds Nai and Ki constant (7.95 and 143.103 mM; it has no
+ * Nai/Ki equations); with CRN's INab and INaK the dynamic Nai still
+ * drifts up for hundreds of beats (CRN's own slow Na+ loading). */
 #define COLMAN_CLAMP_DEFAULT 1.0
 #define COLMAN_CLAMP_WHY                                                        \
-    "on: with g_Nab 0.004 the dynamic Nai has no physiological steady "         \
-    "state (docs/models/colman2013.md)"
+    "on: MSCSF's Colman model holds them constant, and the dynamic Nai "        \
+    "drifts for hundreds of beats (docs/models/colman2013.md)"
+
+/* Intracellular Na+ and K+ (mM): MSCSF CODE/lib/Model_hAM_CAZ_simple.cpp,
+ * set_parameters_native_hAM_CAZ_simple ("constant OR initial condition";
+ * the same in Initialisation.c, set_default_parameters); CRN's are 11.17
+ * and 139.0. */
+#define COLMAN_NAI_MM 7.95
+#define COLMAN_KI_MM 143.103
 
 /* Time stepping (docs/performance.md, "Schemes and speed against error"):
  * at dt 0.02 ms rl2's errors (APD90 and V_max about 0.1 ms / 0.1 mV,
@@ -143,8 +149,10 @@ static const cardem_param_decl colman_params[P_COUNT] = {
                 "maximal IKs conductance (Colman 2013 = CRN CellML)", NULL},
     [P_G_CAL] = {"g_CaL", CARDEM_PARAM_REAL, 0.12375, "nS/pF", 0.0, 1.2375,
                  "maximal ICaL conductance (CRN CellML)", NULL},
-    [P_G_BNA] = {"g_bNa", CARDEM_PARAM_REAL, 0.004, "nS/pF", 0.0, 0.04,
-                 "background Na+ conductance (Colman 2013; CRN 6.744e-4)", NULL},
+    [P_G_BNA] = {"g_bNa", CARDEM_PARAM_REAL, 0.0006744375, "nS/pF", 0.0, 0.04,
+                 "background Na+ conductance (CRN CellML; MSCSF's Colman model "
+                 "declares 0.004 but has no INab in its total current)",
+                 NULL},
     [P_G_BCA] = {"g_bCa", CARDEM_PARAM_REAL, 0.001131, "nS/pF", 0.0, 0.01131,
                  "background Ca2+ conductance (CRN Table 1)", NULL},
     [P_I_NAK_MAX] = {"I_NaK_max", CARDEM_PARAM_REAL, 0.59933874, "pA/pF", 0.0,
@@ -242,9 +250,13 @@ static int colman_create(const cardem_module_ctx *ctx, void **out)
     p->scheme = (int)v[P_SCHEME];
     p->rate_table = (int)v[P_RATES];
     /* CRN's initial state with the Maleckar gates at their steady state
-     * there; pace it (pipelines/pace/) before use. */
+     * there and MSCSF's Nai and Ki (the values its Colman model holds
+     * constant, hence the clamp values); pace it (pipelines/pace/) before
+     * use. */
     crn1998_initial_state(setup.y0);
     crn1998_kv_gates_at_rest(p, setup.y0);
+    setup.y0[CRN1998_NAI] = COLMAN_NAI_MM;
+    setup.y0[CRN1998_KI] = COLMAN_KI_MM;
     return crn_family_create(ctx, &setup, out);
 }
 
@@ -252,7 +264,7 @@ static const cardem_module_desc colman_desc = {
     .abi_major = CARDEM_ABI_MAJOR,
     .abi_minor = CARDEM_ABI_MINOR,
     .name = "colman2013",
-    .version = "1.2.0",
+    .version = "1.3.0",
     .stage = CARDEM_STAGE_IONIC,
     .summary = "Colman et al. 2013 human atrial cell (CRN base, Maleckar Ito/IKur, "
                "CRN Ca2+ handling; cell types and AF remodelling factors)",

@@ -22,7 +22,7 @@ static inline void colman_params(crn1998_params *p)
     p->g_Kur = 0.05874;
     p->g_Kr = 1.2 * 0.029411765;
     p->g_Ks = 0.12941176;
-    p->g_bNa = 0.004;
+    /* g_bNa: CRN's (crn1998_default_params); MSCSF's 0.004 is unused there. */
     p->Ko = 4.5;
     p->clamp_Nai_Ki = 1;
     p->scheme = CRN1998_SCHEME_RL2;
@@ -38,11 +38,14 @@ static inline void af3_params(crn1998_params *p)
     p->g_K1 *= 1.75;
 }
 
-/** The module's initial state: CRN's, Maleckar gates at rest. */
+/** The module's initial state: CRN's, Maleckar gates at rest, MSCSF's
+ *  Nai 7.95 and Ki 143.103 mM (colman2013.c, COLMAN_NAI_MM/COLMAN_KI_MM). */
 static inline void colman_initial_state(const crn1998_params *p, double y[CRN1998_N_STATES])
 {
     crn1998_initial_state(y);
     crn1998_kv_gates_at_rest(p, y);
+    y[CRN1998_NAI] = 7.95;
+    y[CRN1998_KI] = 143.103;
 }
 
 #endif /* CARDEM_COLMAN_CONFIG_H */

@@ -119,6 +119,7 @@ START_TEST(test_defaults)
 {
     const cardem_module_desc *d = cardem_module_descriptor();
     ck_assert_str_eq(d->name, "colman2013");
+    ck_assert_str_eq(d->version, "1.3.0");
     ck_assert_int_eq(d->stage, CARDEM_STAGE_IONIC);
     crn1998_params p;
     colman_params(&p);
@@ -147,10 +148,9 @@ START_TEST(test_defaults)
 }
 END_TEST
 
-/* 4 Hz (250 ms) for 40 beats after 10 beats at 1 Hz: control's APD90 at
- * 1 Hz is several hundred ms (docs/models/colman2013.md), so it cannot
- * follow 1:1; the test asserts stability and bounds, and AF3 (short APD)
- * must capture every beat once adapted. */
+/* 4 Hz (250 ms) for 40 beats after 10 beats at 1 Hz: stability and
+ * bounds, and both cells follow 1:1 once adapted (1 Hz APD90 about 130 ms
+ * control, 65 ms AF3; docs/models/colman2013.md; measured: 40 of 40). */
 START_TEST(test_pacing_4hz)
 {
     for (int set = 0; set < 2; ++set) {
@@ -172,7 +172,7 @@ START_TEST(test_pacing_4hz)
         printf("4 Hz, %s: %d of 40 beats captured (%d of the last 10)\n",
                set ? "AF3" : "control", captured, captured_last10);
         ck_assert_int_gt(captured, 0);
-        if (set) ck_assert_int_eq(captured_last10, 10);
+        ck_assert_int_eq(captured_last10, 10);
     }
 }
 END_TEST

@@ -31,10 +31,11 @@ static const scheme_bound rl2_bounds[] = {
     /* measured: APD90 +0.036 ms, V_max -0.0688 mV, dV/dt max -0.313 mV/ms,
      * peak Cai -0.0080 % */
     {"crn", 0.08, 0.14, 0.7, 0.02},
-    /* measured: +0.103, -0.104, -1.71, -0.0073 % */
-    {"colman", 0.21, 0.21, 3.5, 0.015},
-    /* measured: +0.106, -0.114, -3.67, +0.135 % */
-    {"colman_af3", 0.22, 0.23, 7.4, 0.27},
+    /* measured (colman2013 1.3.0: CRN INab, Nai 7.95, Ki 143.103 mM):
+     * +0.0855, -0.0619, -0.485, +0.119 % */
+    {"colman", 0.18, 0.13, 1.0, 0.24},
+    /* measured: +0.0059, -0.0565, -2.90, +0.0286 % */
+    {"colman_af3", 0.02, 0.12, 5.8, 0.06},
 };
 
 static void configure(const char *model, crn1998_params *p, double y0[CRN1998_N_STATES])
