@@ -338,7 +338,7 @@ static const size_t pop_cells[N_POP] = {0, 2, 3};
 
 typedef struct {
     double I_stim[N_TOTAL], I_gap[N_TOTAL], I_sac[N_TOTAL];
-    double Vm[N_TOTAL], Cai[N_TOTAL];
+    double Vm[N_TOTAL], Cai[N_TOTAL], Cm[N_TOTAL];
     size_t chunk; /* parallel_for chunk size (0: one chunk) */
     int last_status;
     char last_error[512];
@@ -381,6 +381,7 @@ static double *fake_field_out(void *hctx, const char *name)
     fake_host_ctx *h = hctx;
     if (!strcmp(name, "Vm")) return h->Vm;
     if (!strcmp(name, "Cai")) return h->Cai;
+    if (!strcmp(name, "Cm")) return h->Cm;
     fake_error(hctx, CARDEM_ELINK, "field %s not declared as written", name);
     return NULL;
 }
@@ -453,7 +454,7 @@ START_TEST(test_descriptor)
     ck_assert_double_eq(param_default(d, "I_NaK_max"), p.I_NaK_max);
     ck_assert_double_eq(param_default(d, "Cm_pF"), p.Cm_pF);
     ck_assert_double_eq(param_default(d, "T_K"), p.T_K);
-    ck_assert_uint_eq(d->n_fields, 5);
+    ck_assert_uint_eq(d->n_fields, 6);
 }
 END_TEST
 
