@@ -12,7 +12,8 @@ cell, the activation module) and /tissue. Two measures (docs/tissue-analysis.md)
    of the column (across: fixed fibre, ix) nearest each of two positions,
    over the interior of that line; CV = |distance between the lines' mean
    positions| / |difference of their mean times|.
-   Default positions: 25 % and 75 % of the tissue's extent in the direction.
+   Default positions: 25 % and 75 % of the extent, in the direction, of
+   the lines that hold interior cells (so away from borders and stimuli).
 2. fit: least squares t = a x + b y + c over interior cells; velocity
    v = (a, b) / (a^2 + b^2), speed 1 / sqrt(a^2 + b^2), direction, RMS of
    the residuals.
@@ -64,8 +65,9 @@ def paper_cv(T, t_first, ok, direction, at_um):
     else:
         line, pos, n_lines, size = T["ix"], T["x"], T["nx"], T["W"]
     centres = np.array([pos[line == k].mean() for k in range(n_lines)])
-    if at_um is None:
-        lo, hi = centres.min(), centres.max()
+    if at_um is None:   # 25 % and 75 % of the extent of the lines with interior cells
+        used = np.unique(line[ok])
+        lo, hi = centres[used].min(), centres[used].max()
         at_um = [lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)]
     res = {"positions_um": [], "lines": [], "mean_t_ms": [], "std_t_ms": [], "cells": []}
     for p in at_um:

@@ -152,7 +152,7 @@ def cmd_vm(a):
     if a.split:
         stem, ext = os.path.splitext(a.output)
         for t, v in frames:
-            fig, ax = plt.subplots(figsize=(pw + 1.4, ph + 0.9), layout="constrained")
+            fig, ax = plt.subplots(figsize=(max(pw + 1.4, 2.8), ph + 0.9), layout="constrained")
             m = draw(ax, T, mesh, v, **kw)
             ax.set_ylabel("y (mm)")
             ax.set_title(f"t = {t:g} ms")
@@ -197,7 +197,7 @@ def cmd_activation(a):
         raise UserError(f"--iso-step {step} must be positive")
     mesh = cell_mesh(T)
     pw, ph = panel_size(T, width_in=3.2, max_h_in=7.0)
-    fig, ax = plt.subplots(figsize=(pw + 1.6, ph + 0.9), layout="constrained")
+    fig, ax = plt.subplots(figsize=(max(pw + 1.6, 3.6), ph + 0.9), layout="constrained")
     m = draw(ax, T, mesh, t, cmap=a.cmap, vmin=lo, vmax=hi if hi > lo else lo + 1)
     if not ok.all():   # never-activated cells in grey
         from matplotlib.colors import ListedColormap

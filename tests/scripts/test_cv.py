@@ -31,7 +31,7 @@ close(r["fit"]["speed_m_s"], 0.62, 1e-6, "along fit speed")
 close(r["fit"]["vy_m_s"], -0.62, 1e-6, "along fit vy")
 assert abs(r["fit"]["angle_deg"] + 90) < 1e-6 and r["fit"]["rms_ms"] < 1e-9, r["fit"]
 close(r["paper"]["cv_m_s"], 0.62, 1e-9, "along paper CV")
-assert r["paper"]["towards"] == "-y" and r["paper"]["lines"] == [20, 59], r["paper"]
+assert r["paper"]["towards"] == "-y" and r["paper"]["lines"] == [24, 55], r["paper"]
 text = ok("cv.py", P("along.h5"))
 assert "CV 0.62 m/s" in text and "speed 0.62 m/s" in text, text
 
