@@ -234,6 +234,7 @@ static int cmd_run(const cdm_modpath *mp, const cli_args *a, const char *path)
         rc = cdm_sim_build(&sim, &p, mp, &a->ro, &err);
     if (!rc && !strcmp(a->cmd, "check")) {
         printf("%s: ok (%zu cells, %ld steps of %g ms)\n", path, cdm_sim_n_cells(sim), p.n_steps, p.dt_ms);
+        cdm_sim_describe(sim, stdout);
     } else if (!rc) {
         struct sigaction sa;
         memset(&sa, 0, sizeof sa);

@@ -558,3 +558,30 @@ size_t cdm_sim_local_index(const cdm_instance *in, size_t cell)
 {
     return local_index(in, cell);
 }
+
+void cdm_sim_describe(const cdm_sim *sim, FILE *f)
+{
+    const cardem_tissue *t = cdm_tissue_view(sim->tissue);
+    const cardem_graph *g = cdm_tissue_graph(sim->tissue);
+    static const char *const layouts[] = {"cells", "grid", "fibres"};
+    double box[4];
+    cdm_tissue_bbox(sim->tissue, box);
+    fprintf(f, "tissue: %s, %zu x %zu cells of %g x %g um, %.4g x %.4g mm\n", layouts[t->layout], t->cells_x,
+            t->cells_y, t->cell_width_um, t->cell_length_um, (box[1] - box[0]) / 1000, (box[3] - box[2]) / 1000);
+    if (t->particles_per_cell)
+        fprintf(f, "clumps: %u particles per cell (r %g um, spacing %g um), %zu particles; %zu bonds (gap <= %g r), "
+                   "%.3g per cell\n",
+                t->particles_per_cell, t->particle_radius_um, t->particle_spacing_um,
+                t->n_cells * t->particles_per_cell, t->n_bonds, t->bond_gap_factor,
+                t->n_cells ? (double)t->n_bonds / (double)t->n_cells : 0.0);
+    size_t *h = cdm_graph_degree_histogram(g);
+    if (!h)
+        return;
+    fprintf(f, "neighbours (bonding rule): mean %.4g, max %zu; cells by degree:",
+            t->n_cells ? (double)g->offsets[t->n_cells] / (double)t->n_cells : 0.0, g->max_degree);
+    for (size_t k = 0; k <= g->max_degree; k++)
+        if (h[k])
+            fprintf(f, " %zu: %zu", k, h[k]);
+    fprintf(f, "\n");
+    free(h);
+}

@@ -4,6 +4,7 @@
 #define CARDEM_CORE_SIM_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "error.h"
 #include "module_loader.h"
@@ -39,6 +40,8 @@ void cdm_sim_request_stop(int signal_number);
 int cdm_sim_stop_signal(void);
 
 /** Number of cells; steps done; output path (NULL if none). */
+/** Print the tissue: layout, particles, bonds, the degree distribution. */
+void cdm_sim_describe(const cdm_sim *sim, FILE *f);
 size_t cdm_sim_n_cells(const cdm_sim *sim);
 /** Steps done so far. */
 long cdm_sim_steps_done(const cdm_sim *sim);

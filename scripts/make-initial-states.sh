@@ -15,7 +15,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 [ -x build/bin/cardem ] || bash scripts/build.sh
-cases=(control af3 control_sac af3_sac)
+cases=(control af3 bosch1999 control_sac af3_sac)
 pids=()
 for c in "${cases[@]}"; do
   build/bin/cardem run "pipelines/pace/colman2013_$c.yaml" --quiet --threads 1 "$@" &

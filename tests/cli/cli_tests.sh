@@ -75,6 +75,30 @@ bad_input)
   expect_bad repeated-probe-field "--set probes.0.fields:1:6: probes\[0\].fields lists 'Vm' twice" \
     run "$tmp/good.yaml" --set 'probes.0.fields=[Vm, Vm]'
   ;;
+tissue_bad_input)
+  # the gap_junction conformance scene: 20 x 24 fibres, S1 to rows 18-23
+  g="$src/pipelines/modules/gap_junction.yaml"
+  o=(--output "$tmp/out/run.h5")
+  "$cardem" check "$g" > "$tmp/check" || fail "the tissue scene is refused"
+  grep -q "cells by degree:" "$tmp/check" || fail "check does not report the degree distribution: $(cat "$tmp/check")"
+  expect_bad region-cells-outside "gap_junction\.yaml:[0-9]+:[0-9]+: region \[0,20\) x \[18,30\) reaches outside the 20 x 24 tissue" \
+    run "$g" "${o[@]}" --set 'stimuli.0.region.y_cells=[18,30]'
+  expect_bad region-um-outside "reaches outside the tissue, x \[0, 320\) y \[0, [0-9.]+\) um; keep it inside" \
+    run "$g" "${o[@]}" --set 'stimuli.0.region.y_cells=~' --set 'stimuli.0.region.x_um=[0, 5000]'
+  expect_bad region-um-empty "this selection holds no cell" \
+    run "$g" "${o[@]}" --set 'stimuli.0.region.y_cells=~' --set 'stimuli.0.region.x_um=[0, 3]'
+  expect_bad region-um-unit "wrong unit 'mm' for stimuli\[0\]\.region\.x_um: it is in um" \
+    run "$g" "${o[@]}" --set 'stimuli.0.region.y_cells=~' --set 'stimuli.0.region.x_um=[0 mm, 1 mm]'
+  expect_bad no-mechanics "coupling:gap_junction: needs the neighbour graph, which no mechanics module publishes; add static_grid" \
+    run "$g" "${o[@]}" --set 'stages.mechanics=~'
+  expect_bad coupling-bound "dt = 0.02 ms exceeds the explicit coupling bound dt <= C_m / \(D k\) = 0\.01667 ms" \
+    run "$g" "${o[@]}" --set 'stages.coupling.D_nS=1000'
+  expect_bad layout-typo "unknown tissue layout 'fibre' \\(did you mean 'fibres'\\?\\); this build has: cells, grid, fibres" run "$g" "${o[@]}" --set tissue.layout=fibre
+  expect_bad clumps-on-cells "layout 'cells' has no clumps or bonds; remove 'particles_per_cell'" \
+    run "$g" "${o[@]}" --set tissue.layout=cells --set tissue.cells_x=~ --set tissue.cells_y=~ --set tissue.count=4 \
+    --set tissue.particles_per_cell=9
+  expect_bad short-cell "cell_length_um = 10 is shorter than cell_width_um = 16" run "$g" "${o[@]}" --set tissue.cell_length_um=10
+  ;;
 keeps_existing_output)
   write_good
   mkdir -p "$tmp/out" && echo precious > "$tmp/out/run.h5"

@@ -13,6 +13,7 @@ d_zero: D = 0 couples nothing: V_0 = I/g, the rest at rest.
 isolated: cells without neighbours (layout cells) run, I_gap = 0.
 unstable: dt above C_m / (D k_max) is refused: exit 2, one line naming the bound.
 threads: a CRN fibre tissue gives the same bits on 1 and 2 threads.
+plane_wave: colman2013 tissue, plane waves along and across: CV range, anisotropy.
 """
 import math
 import os
@@ -146,5 +147,38 @@ output: {file: unused.h5, snapshot_every_ms: 5, snapshot_fields: [Vm, I_gap]}
     print(f"threads: Vm snapshots and activation times bit-identical on 1 and 2 threads: {same}")
     assert same
     assert np.isfinite(res[0][1]).sum() > 0.5 * res[0][1].size  # the wave got somewhere
+elif case == "plane_wave":
+    # The small E pipeline (colman2013 control, D = 600 nS, study layout),
+    # from the model's own initial state so no paced file is needed: a
+    # plane wave along (60 x 60 cells, S1 to the top 8 rows) and across
+    # (120 x 12, S1 to the left 8 fibres). Every cell activates once; CV is
+    # in the physiological range and the anisotropy near the cell aspect
+    # ratio (Brocklehurst et al.: about 6:1; measured 5.6 at full size).
+    src = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+    pipe = os.path.join(src, "pipelines", "tissue", "E_small.yaml")
+    cvs = {}
+    for d, sets in (("along", ["tissue.cells_x=60", "tissue.cells_y=60", "stimuli.0.region.y_cells=[52,60]",
+                               "time.duration_ms=30"]),
+                    ("across", ["tissue.cells_x=120", "tissue.cells_y=12", "stimuli.0.region=~",
+                                "stimuli.0.region.x_cells=[0,8]", "time.duration_ms=40"])):
+        out = os.path.join(work, f"plane_{d}.h5")
+        args = [cardem, "run", pipe, "--quiet", "--output", out, "--set", "stages.ionic.initial_state=~",
+                "--set", "output.snapshot_fields=~", "--set", "output.snapshot_every_ms=~"]
+        for x in sets:
+            args += ["--set", x]
+        r = subprocess.run(args, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        with h5py.File(out, "r") as f:
+            cnt = f["/analysis/activation/count"][:]
+        assert np.all(cnt == 1), f"{d}: activation counts {np.unique(cnt)}"
+        cv = subprocess.run([os.path.join(src, "scripts", "cv.py"), out, "--direction", d, "--json"],
+                            capture_output=True, text=True)
+        assert cv.returncode == 0, cv.stderr
+        import json
+        fit = json.loads(cv.stdout)["fit"]
+        cvs[d] = 1e-3 / abs(fit["b_ms_per_um"] if d == "along" else fit["a_ms_per_um"])
+    ratio = cvs["along"] / cvs["across"]
+    print(f"plane_wave: CV along {cvs['along']:.4f} m/s, across {cvs['across']:.4f} m/s, anisotropy {ratio:.2f}")
+    assert 0.4 < cvs["along"] < 0.8 and 0.06 < cvs["across"] < 0.15 and 4.5 < ratio < 7.0, cvs
 else:
     sys.exit("unknown case " + case)
