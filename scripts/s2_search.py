@@ -45,7 +45,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from tissue_io import (Parser, UserError, apply_set, cli, end_time_ms, find_stimulus, json_clean,  # noqa: E402
+from tissue_io import (Parser, UserError, apply_set, centres, cli, end_time_ms, find_stimulus, json_clean,  # noqa: E402
                        load_pipeline, number, open_h5, pipeline_of_output, read_activation, read_tissue,
                        stimulus_cells, stimulus_pulses)
 
@@ -117,7 +117,7 @@ def classify_file(path, s2_mask=None, t_s2=None, s2_name="s2", rules=None):
             if tree is None:
                 raise UserError(f"{path}: no /meta/pipeline_text to find the S2 region in")
             _, s = find_stimulus(tree, s2_name, path)
-            s2_mask = stimulus_cells(tree, s, base)
+            s2_mask = stimulus_cells(tree, s, base, centres(f))
             t_s2 = min(stimulus_pulses(s))
     if t_end is None:
         raise UserError(f"{path}: no /meta duration_ms: cannot tell the end of the run")
@@ -213,7 +213,8 @@ class Runner:
                             f"give it t_ms or count: 1")
         self.act = activation_path(tree, a.pipeline)
         self.base_dir = os.path.dirname(os.path.abspath(a.pipeline))
-        self.s2_mask = stimulus_cells(tree, s, self.base_dir)
+        self.tree, self.s2 = tree, s
+        self.s2_mask = None   # from the first trial's /tissue (x_um/y_um regions need the centres)
         self.dt = number((tree.get("time") or {}).get("dt_ms"), "time.dt_ms")
         self.restore = None
         self.log = []
@@ -272,6 +273,9 @@ class Runner:
         w0 = time.monotonic()
         self.cardem_run(extra, out, f"trial S2 = {t_s2:g} ms")
         wall = time.monotonic() - w0
+        if self.s2_mask is None:
+            with open_h5(out) as f:
+                self.s2_mask = stimulus_cells(self.tree, self.s2, self.base_dir, centres(f))
         cls, facts = classify_file(out, self.s2_mask, t_s2, rules=self.a.rules)
         rec = {"t_s2_ms": t_s2, "class": cls, "wall_s": wall, **facts}
         self.log.append(rec)

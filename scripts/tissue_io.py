@@ -225,8 +225,9 @@ def tissue_shape(tree):
     return int(t.get("cells_x", 1)), int(t.get("cells_y", 1))
 
 
-def select_mask(tree, sel, base_dir, what="selector"):
-    """Boolean mask of the cells a selector names (core/pipeline.c fill_mask)."""
+def select_mask(tree, sel, base_dir, what="selector", xy=None):
+    """Boolean mask of the cells a selector names (core/pipeline.c
+    fill_mask). xy: the cell centres (um), needed by x_um/y_um."""
     nx, ny = tissue_shape(tree)
     n = nx * ny
     m = np.zeros(n, bool)
@@ -237,6 +238,13 @@ def select_mask(tree, sel, base_dir, what="selector"):
     elif "index_range" in sel:
         a, b = (int(v) for v in sel["index_range"])
         m[a:b] = True
+    elif "x_um" in sel or "y_um" in sel:
+        if xy is None:
+            raise UserError(f"{what}: x_um/y_um need the cell centres of a run")
+        x, y = (np.asarray(v, float) for v in xy)
+        x0, x1 = (number(v, "x_um") for v in sel.get("x_um", [-np.inf, np.inf]))
+        y0, y1 = (number(v, "y_um") for v in sel.get("y_um", [-np.inf, np.inf]))
+        m = (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
     elif "x_cells" in sel or "y_cells" in sel:
         x0, x1 = (int(v) for v in sel.get("x_cells", [0, nx]))
         y0, y1 = (int(v) for v in sel.get("y_cells", [0, ny]))
@@ -260,17 +268,17 @@ def select_mask(tree, sel, base_dir, what="selector"):
         names = [names] if isinstance(names, str) else names
         m[:] = True
         for name in names:
-            m &= ~population_mask(tree, name, base_dir)
+            m &= ~population_mask(tree, name, base_dir, xy)
     else:
         raise UserError(f"{what}: names no cells (all, index_range, x_cells/y_cells, cells, map+label)")
     return m
 
 
-def population_mask(tree, name, base_dir):
+def population_mask(tree, name, base_dir, xy=None):
     pops = tree.get("populations") or {}
     if name not in pops:
         raise UserError(f"population '{name}' is not declared under populations:")
-    return select_mask(tree, pops[name], base_dir, f"populations.{name}")
+    return select_mask(tree, pops[name], base_dir, f"populations.{name}", xy)
 
 
 def stimulus_pulses(s):
@@ -283,12 +291,12 @@ def stimulus_pulses(s):
     return [start + k * period for k in range(count)]
 
 
-def stimulus_cells(tree, s, base_dir):
+def stimulus_cells(tree, s, base_dir, xy=None):
     nx, ny = tissue_shape(tree)
     if "region" in s:
-        return select_mask(tree, s["region"], base_dir, f"stimulus {s.get('name')}.region")
+        return select_mask(tree, s["region"], base_dir, f"stimulus {s.get('name')}.region", xy)
     if "population" in s:
-        return population_mask(tree, s["population"], base_dir)
+        return population_mask(tree, s["population"], base_dir, xy)
     return np.ones(nx * ny, bool)
 
 
@@ -324,6 +332,10 @@ def pipeline_of_output(f):
     return tree, os.path.dirname(os.path.abspath(p)) if p else "."
 
 
+def centres(f):
+    return np.asarray(f["tissue/x_um"][:], float), np.asarray(f["tissue/y_um"][:], float)
+
+
 def stimulated_before_activation(f, t_first):
     """Cells inside a stimulus region with a pulse starting at or before the
     cell's activation (so the stimulus, not the wave, may have fired it).
@@ -335,7 +347,7 @@ def stimulated_before_activation(f, t_first):
     out = np.zeros(n, bool)
     for s in tree.get("stimuli") or []:
         try:
-            cells = stimulus_cells(tree, s, base)
+            cells = stimulus_cells(tree, s, base, centres(f))
         except (UserError, OSError, ValueError):
             continue
         if cells.size != n:

@@ -44,6 +44,14 @@ for kind, cls in want.items():
                 duration_ms=T_END, t_start=T_S2)
     r = json.loads(ok("s2_search.py", "--classify", P(kind + ".h5"), "--json"))
     assert r["class"] == cls and r["t_s2_ms"] == T_S2 and r["s2_cells"] == 600, (kind, r)
+# A region in micrometres (x_um/y_um: cell centres in [from, to)) is read
+# against the file's /tissue centres.
+um = pipe.replace("region: {x_cells: [0, 20], y_cells: [0, 30]}", "region: {x_um: [0, 320], y_um: [0, 3000]}")
+s2um = (T["x"] < 320) & (T["y"] < 3000)
+tf, tl, cnt = synth.s2_activation(T, s2um, T_S2, T_END, "sustained_spiral")
+synth.write(P("um.h5"), T, tf, tl, cnt, pipeline=um, overrides=f"stimuli.1.t_ms={T_S2}\n", duration_ms=T_END)
+r = json.loads(ok("s2_search.py", "--classify", P("um.h5"), "--json"))
+assert r["class"] == "sustained_spiral" and r["s2_cells"] == s2um.sum() != 600, r
 bad("s2_search.py", "--classify", P("block.h5"), "--s2", "nope", want=("no stimulus named 'nope'", "s1, s2"))
 
 # 3. search(): block below 283.4 ms, spiral to 400, single wave above.
