@@ -16,7 +16,8 @@ cell, the activation module) and /tissue. Two measures (docs/tissue-analysis.md)
    the lines that hold interior cells (so away from borders and stimuli).
 2. fit: least squares t = a x + b y + c over interior cells; velocity
    v = (a, b) / (a^2 + b^2), speed 1 / sqrt(a^2 + b^2), direction, RMS of
-   the residuals.
+   the residuals; and the axis CV 1/|b| (along) or 1/|a| (across), the
+   front's speed along the fibres (or across them) even when it is tilted.
 
 Interior: cells at least --margin (default 0.1) of the cell count away from
 every border in both index directions (at least 1 cell), not stimulated
@@ -97,7 +98,7 @@ def paper_cv(T, t_first, ok, direction, at_um):
     return res
 
 
-def fit_cv(T, t_first, ok):
+def fit_cv(T, t_first, ok, direction):
     """Least squares t = a x + b y + c; v = (a, b) / (a^2 + b^2)."""
     x, y, t = T["x"][ok], T["y"][ok], t_first[ok]
     if t.size < 3:
@@ -111,13 +112,19 @@ def fit_cv(T, t_first, ok):
     out = {"cells": int(t.size), "a_ms_per_um": a, "b_ms_per_um": b, "c_ms": c0 - a * x0 - b * y0,
            "rms_ms": float(np.sqrt(np.mean(res ** 2))), "rank": int(rank)}
     if rank < 3 or g2 == 0 or not np.isfinite(g2):
-        out.update(vx_m_s=float("nan"), vy_m_s=float("nan"), speed_m_s=float("nan"), angle_deg=float("nan"))
+        out.update(vx_m_s=float("nan"), vy_m_s=float("nan"), speed_m_s=float("nan"), angle_deg=float("nan"),
+                   axis_cv_m_s=float("nan"))
         out["note"] = "activation times do not vary over the interior cells (or they lie on one line)"
         return out
     out["vx_m_s"] = a / g2 / 1000.0
     out["vy_m_s"] = b / g2 / 1000.0
     out["speed_m_s"] = 1.0 / math.sqrt(g2) / 1000.0
     out["angle_deg"] = math.degrees(math.atan2(b, a))   # 0 = +x, 90 = +y, -90 = -y (downwards)
+    # Speed along the chosen axis, 1/|dt/dy| (along) or 1/|dt/dx| (across): in
+    # an anisotropic tissue a slightly tilted front's normal speed is well
+    # below the fibre CV, and the axis speed is what the paper times.
+    slow = abs(b if direction == "along" else a)
+    out["axis_cv_m_s"] = 1.0 / slow / 1000.0 if slow > 0 else float("inf")
     return out
 
 
@@ -158,7 +165,7 @@ def main(argv):
         raise UserError(f"{a.file}: no interior activated cell; reduce --margin or --stim-margin")
     at = parse_at(a.at) if a.at else None
     paper = paper_cv(T, t_first, ok, a.direction, at)
-    fit = fit_cv(T, t_first, ok)
+    fit = fit_cv(T, t_first, ok, a.direction)
     out = {"file": a.file, "direction": a.direction, "layout": T["layout"], "cells_x": T["nx"],
            "cells_y": T["ny"], "threshold_mV": A["threshold_mV"], "interior_cells": int(ok.sum()),
            "stim_exclusion": "off" if a.no_stim_exclusion else ("none in file" if stim is None else "on"),
@@ -182,7 +189,8 @@ def main(argv):
         print(f"fit:   {q['note']}")
     else:
         print(f"fit:   speed {q['speed_m_s']:.4g} m/s, v = ({q['vx_m_s']:.4g}, {q['vy_m_s']:.4g}) m/s, "
-              f"direction {q['angle_deg']:.1f} deg (0 = +x, -90 = down the fibres)")
+              f"direction {q['angle_deg']:.1f} deg (0 = +x, -90 = down the fibres); "
+              f"along {'y' if a.direction == 'along' else 'x'} {q['axis_cv_m_s']:.4g} m/s")
     return 0
 
 

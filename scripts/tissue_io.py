@@ -254,7 +254,9 @@ def select_mask(tree, sel, base_dir, what="selector", xy=None):
         m[np.asarray(sel["cells"], int)] = True
     elif "map" in sel:
         mp = sel["map"]
-        for cand in (mp, os.path.join(base_dir, mp), os.path.join(base_dir, "maps", mp)):
+        # cardem's order (cdm_resolve_data_file): beside the pipeline, its maps/, the working directory
+        for cand in ((mp,) if os.path.isabs(mp) else
+                     (os.path.join(base_dir, mp), os.path.join(base_dir, "maps", mp), mp)):
             if os.path.exists(cand):
                 labels = np.loadtxt(cand, dtype=int).reshape(-1)
                 break

@@ -19,7 +19,7 @@ def fibres(nx, ny, seed=3, offsets=True):
 
 
 def write(path, T, t_first=None, t_last=None, count=None, vm=None, times=None, pipeline=None,
-          overrides="", duration_ms=None, threshold=-20.0, t_start=0.0, layout="fibres", index_arrays=True):
+          overrides="", pipeline_path="/nonexistent/p.yaml", duration_ms=None, threshold=-20.0, t_start=0.0, layout="fibres", index_arrays=True):
     with h5py.File(path, "w") as f:
         g = f.create_group("tissue")
         g.create_dataset("x_um", data=T["x"])
@@ -36,7 +36,7 @@ def write(path, T, t_first=None, t_last=None, count=None, vm=None, times=None, p
         if pipeline is not None:
             m.create_dataset("pipeline_text", data=pipeline)
             m.create_dataset("overrides", data=overrides)
-            m.attrs["pipeline_path"] = "/nonexistent/p.yaml"
+            m.attrs["pipeline_path"] = pipeline_path
         if t_first is not None:
             a = f.create_group("analysis/activation")
             n = t_first.size

@@ -50,6 +50,7 @@ r = cv_json(P("oblique.h5"))
 close(r["fit"]["speed_m_s"], 0.3, 1e-6, "oblique speed")
 close(r["fit"]["vx_m_s"], 0.3 * np.cos(np.radians(-60)), 1e-6, "oblique vx")
 close(r["fit"]["vy_m_s"], 0.3 * np.sin(np.radians(-60)), 1e-6, "oblique vy")
+close(r["fit"]["axis_cv_m_s"], 0.3 / np.sin(np.radians(60)), 1e-6, "oblique axis CV (1/|dt/dy|)")
 
 # 4. Row-time precision: times rounded to a 0.02 ms grid plus 0.05 ms noise;
 # each row mean is then good to dt/2 + 3 sd/sqrt(n), so the paper CV is
@@ -76,6 +77,13 @@ synth.write(P("stim.h5"), T, t, pipeline=pipe, overrides="stimuli.0.region.y_cel
 r = cv_json(P("stim.h5"), "--margin", "0.05")
 assert r["stimulated_cells"] == 8 * 60 and r["stim_exclusion"] == "on", r
 close(r["fit"]["speed_m_s"], 0.62, 1e-6, "fit with stimulated cells excluded")
+# The same region as a map file (one label per cell) beside the pipeline.
+np.savetxt(P("top.txt"), top.astype(int), fmt="%d")
+synth.write(P("map.h5"), T, t, pipeline=pipe.replace("{y_cells: [70, 80]}", "{map: top.txt, label: 1}"),
+            pipeline_path=P("p.yaml"))
+r = cv_json(P("map.h5"), "--margin", "0.05")
+assert r["stimulated_cells"] == 8 * 60, r
+close(r["fit"]["speed_m_s"], 0.62, 1e-6, "fit with a map region excluded")
 r = cv_json(P("stim.h5"), "--margin", "0.05", "--no-stim-exclusion")
 assert abs(r["fit"]["speed_m_s"] - 0.62) > 1e-3, "the stimulated cells should spoil the fit when kept"
 
