@@ -145,7 +145,7 @@ int cdm_output_write_text(cdm_output *o, const char *path, const char *text)
 }
 
 /* An extendible dataset of doubles: rank 1 (samples) or 2 (rows of w). */
-static hid_t create_extendible(cdm_output *o, const char *path, const char *unit, int rank, hsize_t w)
+static hid_t create_extendible(cdm_output *o, const char *path, const char *unit, int rank, hsize_t w, int single)
 {
     hsize_t dims[2] = {0, w}, maxd[2] = {H5S_UNLIMITED, w};
     /* Series: 4096 samples per chunk. Snapshots: one row per chunk, capped
@@ -158,7 +158,9 @@ static hid_t create_extendible(cdm_output *o, const char *path, const char *unit
         H5Pset_shuffle(dcpl);
     H5Pset_deflate(dcpl, 1);
     hid_t lcpl = lcpl_intermediate();
-    hid_t d = H5Dcreate2(o->file, path, H5T_NATIVE_DOUBLE, space, lcpl, dcpl, H5P_DEFAULT);
+    /* Values are always handed over as doubles; a single-precision file
+     * type makes HDF5 convert them on write (half the disk). */
+    hid_t d = H5Dcreate2(o->file, path, single ? H5T_IEEE_F32LE : H5T_IEEE_F64LE, space, lcpl, dcpl, H5P_DEFAULT);
     H5Pclose(lcpl);
     H5Pclose(dcpl);
     H5Sclose(space);
@@ -169,7 +171,7 @@ static hid_t create_extendible(cdm_output *o, const char *path, const char *unit
 
 int cdm_output_series(cdm_output *o, const char *path, const char *unit, size_t *id)
 {
-    hid_t d = create_extendible(o, path, unit, 1, 0);
+    hid_t d = create_extendible(o, path, unit, 1, 0, 0);
     if (d < 0)
         return o->failed = CARDEM_EIO;
     series_t *s = realloc(o->series, (o->n_series + 1) * sizeof *s);
@@ -217,9 +219,9 @@ static int append(hid_t d, int rank, hsize_t *have, const double *v, size_t n, s
     return 0;
 }
 
-int cdm_output_snapshot(cdm_output *o, const char *path, const char *unit, size_t n_cells, size_t *id)
+int cdm_output_snapshot(cdm_output *o, const char *path, const char *unit, size_t n_cells, int single, size_t *id)
 {
-    hid_t d = create_extendible(o, path, unit, 2, n_cells);
+    hid_t d = create_extendible(o, path, unit, 2, n_cells, single);
     if (d < 0)
         return o->failed = CARDEM_EIO;
     snapshot_t *s = realloc(o->snaps, (o->n_snaps + 1) * sizeof *s);

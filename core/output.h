@@ -29,8 +29,9 @@ int cdm_output_series(cdm_output *o, const char *path, const char *unit, size_t 
 /** Append one sample to series id (buffered until the next flush). */
 int cdm_output_series_push(cdm_output *o, size_t id, double value);
 
-/** Declare a 2-D (time x cells) extendible snapshot dataset. */
-int cdm_output_snapshot(cdm_output *o, const char *path, const char *unit, size_t n_cells, size_t *id);
+/** Declare a 2-D (time x cells) extendible snapshot dataset, stored in
+ *  double or (single != 0) single precision. */
+int cdm_output_snapshot(cdm_output *o, const char *path, const char *unit, size_t n_cells, int single, size_t *id);
 /** Append one row (n_cells values) to snapshot id. */
 int cdm_output_snapshot_push(cdm_output *o, size_t id, const double *row);
 

@@ -689,7 +689,7 @@ static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
 static int parse_output(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
 {
     static const char *const keys[] = {"file", "flush_every_ms", "snapshot_every_ms", "snapshot_fields",
-                                       "final_state"};
+                                       "snapshot_precision", "final_state"};
     int rc = cdm_ymap_check_keys(n, keys, COUNT(keys), "output", err);
     cdm_output_spec *o = &p->output;
     o->flush_every_ms = 100;
@@ -705,6 +705,18 @@ static int parse_output(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
     if ((o->snapshot_every_ms > 0) != (o->n_snapshot_fields > 0))
         return cdm_err_at(err, CARDEM_EINVAL, n->mark,
                           "output: snapshot_every_ms and snapshot_fields go together; give both or neither");
+    char *prec = NULL;
+    cdm_mark pm;
+    if ((rc = get_string(n, "snapshot_precision", 0, &prec, &pm, "output", err)))
+        return rc;
+    if (prec) {
+        o->snapshot_single = strcmp(prec, "single") == 0;
+        if (!o->snapshot_single && strcmp(prec, "double") != 0)
+            rc = cdm_err_at(err, CARDEM_EINVAL, pm, "output.snapshot_precision is '%s'; write double or single", prec);
+        free(prec);
+        if (rc)
+            return rc;
+    }
     return check_whole_steps(n, "snapshot_every_ms", o->snapshot_every_ms, p->dt_ms, "output", err);
 }
 

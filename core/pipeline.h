@@ -114,6 +114,7 @@ typedef struct {
     char **snapshot_fields;    /**< fields written as snapshots */
     cdm_mark *snapshot_marks;  /**< marks of snapshot field names */
     size_t n_snapshot_fields;  /**< entries */
+    int snapshot_single;       /**< snapshot_precision: single (float32 on disk) */
     char *final_state;         /**< write the end state here (a checkpoint), or NULL */
 } cdm_output_spec;
 

@@ -286,7 +286,8 @@ static int setup_snapshots(cdm_sim *sim)
         char path[300];
         snprintf(path, sizeof path, "/fields/%s", sim->fields[f].name);
         sim->snap_fields[i] = f;
-        rc = cdm_output_snapshot(sim->out, path, sim->fields[f].unit, sim->n_cells, &sim->snap_ids[i]);
+        rc = cdm_output_snapshot(sim->out, path, sim->fields[f].unit, sim->n_cells, os->snapshot_single,
+                                 &sim->snap_ids[i]);
     }
     return rc;
 }

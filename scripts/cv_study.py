@@ -47,6 +47,8 @@ def run_case(case, direction, dt, threads, work):
     t0 = time.time()
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     wall = time.time() - t0
+    if r.returncode == 1:  # the run failed (a NaN, a blow-up): a result of the study, not an error
+        return {"failed": r.stderr.strip().splitlines()[-1]}, wall
     if r.returncode:
         sys.exit(f"cv_study: {case} {direction} dt {dt}: cardem failed: {r.stderr.strip()}")
     c = subprocess.run([CV, out, "--direction", direction, "--json"], capture_output=True, text=True)
@@ -86,6 +88,9 @@ def main():
             for d in ("along", "across"):
                 res, wall = run_case(case, d, dt, a.threads, work)
                 rows[(case, dt, d)] = (res, wall)
+                if "failed" in res:
+                    print(f"{case:9s} dt {dt:<6g} {d:6s}: {res['failed']}", file=sys.stderr)
+                    continue
                 print(f"{case:9s} dt {dt:<6g} {d:6s}: fit {speed(res, 'fit'):.4f} m/s, "
                       f"paper {speed(res, 'paper'):.4f} m/s ({wall:.1f} s)", file=sys.stderr)
     lines = ["| case | dt (ms) | CV along, fit (m/s) | error | CV along, paper (m/s) | CV across, fit (m/s) | error "
@@ -96,6 +101,10 @@ def main():
         for dt in dts:
             al, w1 = rows[(case, dt, "along")]
             ac, w2 = rows[(case, dt, "across")]
+            if "failed" in al or "failed" in ac:
+                why = (al if "failed" in al else ac)["failed"].split(": ")[-2:]
+                lines.append(f"| {case} | {dt:g} (warn) | run failed: {': '.join(why)} | | | | | | | {w1 + w2:.1f} |")
+                continue
             va, vc = speed(al, "fit"), speed(ac, "fit")
             lines.append(f"| {case} | {dt:g}{' (warn)' if dt > 0.1 / 3.6 else ''} | {va:.4f} | "
                          f"{100 * (va / ref_al - 1):+.2f} % | {speed(al, 'paper'):.4f} | {vc:.4f} | "

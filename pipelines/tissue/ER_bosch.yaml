@@ -16,4 +16,5 @@ stages:
 stimuli:
   - {name: s1, t_ms: 1, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [385, 400]}}
   - {name: s2, t_ms: 250, duration_ms: 2, amplitude_nA: 2, region: {x_cells: [0, 600], y_cells: [0, 200]}}
-output: {file: out/tissue/ER_bosch.h5, flush_every_ms: 100, snapshot_every_ms: 1, snapshot_fields: [Vm]}
+output: {file: out/tissue/ER_bosch.h5, flush_every_ms: 100, snapshot_every_ms: 1, snapshot_fields: [Vm],
+         snapshot_precision: single}

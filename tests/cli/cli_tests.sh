@@ -220,6 +220,16 @@ m = f["meta/modules/ionic:courtemanche1998"].attrs
 assert m["step_wall_s"] > 0 and m["ns_per_cell_step"] > 0, dict(m)
 print("ok: snapshots", v.shape, "and per-module step time", m["ns_per_cell_step"], "ns/cell-step")
 PY
+  # single precision on disk: the same values rounded to float32
+  "$cardem" run "$tmp/g.yaml" --quiet --output "$tmp/g32.h5" --set output.snapshot_precision=single 2> /dev/null \
+    || fail "single-precision run failed"
+  "$py" - "$tmp/g.h5" "$tmp/g32.h5" <<'PY' || fail "single-precision snapshots are wrong"
+import sys, h5py, numpy as np
+a, b = h5py.File(sys.argv[1], "r")["fields/Vm"], h5py.File(sys.argv[2], "r")["fields/Vm"]
+assert a.dtype == np.float64 and b.dtype == np.float32, (a.dtype, b.dtype)
+assert np.array_equal(a[:].astype(np.float32), b[:])
+print("ok: snapshot_precision single stores float32 of the same values")
+PY
   ;;
 initial_state)
   cat > "$tmp/pace.yaml" <<YAML
