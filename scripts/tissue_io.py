@@ -41,6 +41,9 @@ def cli(main):
         prog = os.path.basename(sys.argv[0])
         print(f"{prog}: {e}", file=sys.stderr)
         sys.exit(2)
+    except KeyboardInterrupt:
+        print(f"{os.path.basename(sys.argv[0])}: interrupted", file=sys.stderr)
+        sys.exit(130)
     except BrokenPipeError:
         sys.exit(1)
     sys.exit(rc or 0)
