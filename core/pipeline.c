@@ -372,8 +372,9 @@ static int parse_selector(const cdm_pipeline *p, const cdm_ynode *n, const char 
             return rc;
         s->map_file = cdm_resolve_data_file(f, p->dir, "maps");
         if (!s->map_file)
-            return cdm_err_at(err, CARDEM_ENOTFOUND, v->mark, "%s: file '%s' not found (looked beside %s)", w, f,
-                              p->path);
+            return cdm_err_at(err, CARDEM_ENOTFOUND, v->mark, "%s: file '%s' not found (looked beside %s, in its maps/, "
+                              "and in the working directory)",
+                              w, f, p->path);
         if (!cdm_ymap_get(n, "label"))
             return cdm_err_at(err, CARDEM_EINVAL, v->mark, "%s needs 'label: <integer>' to select cells of the map", w);
         if ((rc = get_long(n, "label", 1, -1000000, 1000000, &s->map_label, what, err)))
@@ -498,8 +499,9 @@ static int parse_instance(cdm_pipeline *p, const cdm_ynode *n, cardem_stage stag
         s->initial_state = cdm_resolve_data_file(state, p->dir, "states");
         if (!s->initial_state)
             rc = cdm_err_at(err, CARDEM_ENOTFOUND, s->initial_state_mark,
-                            "initial state file '%s' not found (looked beside %s); make it with a pipeline whose "
-                            "output has final_state",
+                            "initial state file '%s' not found (looked beside %s, in its states/ and in the working "
+                            "directory); make it with a pipeline whose output has final_state (paced cells: bash "
+                            "scripts/make-initial-states.sh)",
                             state, p->path);
         free(state);
         if (rc)
