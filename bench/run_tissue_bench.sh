@@ -38,7 +38,8 @@
 #      Also the full size on 1 thread with a Vm snapshot every 0.2 ms, for
 #      the cost of the scene's own snapshots (every 1 ms).
 #   4. 300 x 100, --compare-ms of simulated time, 1 and 2 threads with
-#      snapshots on: /fields/Vm and /analysis/* compared bit for bit.
+#      snapshots on, in double precision (E.yaml's own are single):
+#      /fields/Vm and /analysis/* compared bit for bit.
 #   5. The report (bench/tissue_report.py): per-module split, ns per
 #      cell-step against size, bytes per cell from the RSS slope, the
 #      projected wall time of the whole 4 s scene (200,000 steps) on 2
@@ -181,7 +182,8 @@ done
 # ---- 4. 1 against 2 threads, bit for bit ----------------------------------------
 CMP_SETS=(--set "time.duration_ms=$COMPARE_MS" --set tissue.cells_x=300 --set tissue.cells_y=100
     --set "stimuli.0.region.y_cells=[85, 100]" --set "stimuli.1.region.x_cells=[0, 150]"
-    --set "stimuli.1.region.y_cells=[0, 50]" --set output.snapshot_every_ms=1 --set "output.snapshot_fields=[Vm]")
+    --set "stimuli.1.region.y_cells=[0, 50]" --set output.snapshot_every_ms=1 --set "output.snapshot_fields=[Vm]"
+    --set output.snapshot_precision=double) # E.yaml writes float32 snapshots; compare all 64 bits
 for T in 1 2; do
     echo "run_tissue_bench: comparison run 300 x 100, $COMPARE_MS ms, snapshots on, --threads $T..." >&2
     timed "$LOGS/compare_t$T.log" run "$PIPE" --threads "$T" --quiet --output "$LOGS/compare_t$T.h5" "${CMP_SETS[@]}"

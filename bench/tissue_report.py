@@ -65,7 +65,7 @@ def compare(pa, pb):
             if not same and a.shape == b.shape:
                 d = np.abs(a.astype(float) - b.astype(float))
                 diff = f" max_abs_diff={np.nanmax(d):.3g} n_diff={int(np.count_nonzero(a != b))}"
-            print(f"dataset={n} identical={int(same)} shape={'x'.join(map(str, a.shape))}{diff}")
+            print(f"dataset={n} identical={int(same)} shape={'x'.join(map(str, a.shape))} dtype={a.dtype}{diff}")
             if n == "/fields/Vm":
                 act = float(np.mean(a[-1] > -20.0)) if a.ndim == 2 else float("nan")
                 print(f"vm_final_fraction_above_-20mV={act:.3f}")
@@ -155,7 +155,7 @@ def report(logs):
       f"{min(r['cpu_use'] for r in allruns):.2f}-{max(r['cpu_use'] for r in allruns):.2f}.")
     steps = allruns[0]["steps"]
     P(f"Each timed run: {steps} steps of 0.02 ms ({allruns[0]['t_ms']:g} ms: S1 at 1 ms), "
-      f"{m.get('repeats')} repeats per size and thread count, median (fastest) reported; ns / cell-step is "
+      f"{m.get('repeats')} repeats per size and thread count, median reported and every run listed; ns / cell-step is "
       "cardem's stepping time (summary line, setup and file closing excluded) / (steps x cells).")
     P()
     # 1. throughput at full size, per module
