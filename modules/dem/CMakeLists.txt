@@ -1,2 +1,8 @@
 cardem_add_module(cell_strain SOURCES cell_strain.c)
 cardem_add_module(static_grid SOURCES static_grid.c)
+# The 2-D bonded-particle DEM kernel (dem_kernel.h): a static library for
+# the `dem` module and tests/dem. PIC (set project-wide) so it links into
+# a module shared object.
+add_library(cardem_dem_kernel STATIC dem_kernel.c)
+target_include_directories(cardem_dem_kernel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(cardem_dem_kernel PUBLIC m)

@@ -1,0 +1,697 @@
+/* dem_kernel.c — the 2-D bonded-particle DEM kernel (see dem_kernel.h). */
+#define _DEFAULT_SOURCE /* M_PI */
+#include "dem_kernel.h"
+
+#include <math.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---------------------------------------------------------------- */
+/* Geometry                                                           */
+/* ---------------------------------------------------------------- */
+
+double dem_lens_area(double r, double s)
+{
+    if (s >= 2.0 * r)
+        return 0.0;
+    if (s <= 0.0)
+        return M_PI * r * r;
+    return 2.0 * r * r * acos(s / (2.0 * r)) - 0.5 * s * sqrt(4.0 * r * r - s * s);
+}
+
+double dem_union_area_line(unsigned n, double r, double s)
+{
+    if (n == 0)
+        return 0.0;
+    return (double)n * M_PI * r * r - (double)(n - 1) * dem_lens_area(r, s);
+}
+
+static double clamp1(double v)
+{
+    return v > 1.0 ? 1.0 : (v < -1.0 ? -1.0 : v);
+}
+
+/* Antiderivatives over the slice u = y - y_c of a disc of radius r, whose
+ * half-width is h(u) = sqrt(r^2 - u^2):
+ *   FA: int 2h du           (area)
+ *   F1: int 2h u du         (first moment in u)
+ *   F2: int 2h u^2 du       (second moment in u)
+ *   FX: int (2/3) h^3 du    (second moment in x: int_{-h}^{h} x^2 dx) */
+static void slice_antiderivatives(double r, double u, double F[4])
+{
+    double q = r * r - u * u, h = q > 0.0 ? sqrt(q) : 0.0, as = asin(clamp1(u / r)), r4 = r * r * r * r;
+    F[0] = u * h + r * r * as;
+    F[1] = -(2.0 / 3.0) * q * h;
+    F[2] = 0.25 * u * (2.0 * u * u - r * r) * h + 0.25 * r4 * as;
+    F[3] = (u / 12.0) * (5.0 * r * r - 2.0 * u * u) * h + 0.25 * r4 * as;
+}
+
+void dem_union_line_moments(unsigned n, const double *u, double r, double *area, double *centroid, double *polar)
+{
+    double A = 0.0, M1 = 0.0, Jy = 0.0, Jx = 0.0;
+    for (unsigned k = 0; k < n; k++) {
+        double lo = k == 0 ? -INFINITY : 0.5 * (u[k - 1] + u[k]);
+        double hi = k + 1 == n ? INFINITY : 0.5 * (u[k] + u[k + 1]);
+        double a = fmax(lo - u[k], -r), b = fmin(hi - u[k], r);
+        if (!(a < b))
+            continue;
+        double Fa[4], Fb[4];
+        slice_antiderivatives(r, a, Fa);
+        slice_antiderivatives(r, b, Fb);
+        double sA = Fb[0] - Fa[0], s1 = Fb[1] - Fa[1], s2 = Fb[2] - Fa[2], sx = Fb[3] - Fa[3], yc = u[k];
+        A += sA;
+        M1 += s1 + yc * sA;
+        Jy += s2 + 2.0 * yc * s1 + yc * yc * sA;
+        Jx += sx;
+    }
+    double c = A > 0.0 ? M1 / A : 0.0;
+    if (area)
+        *area = A;
+    if (centroid)
+        *centroid = c;
+    if (polar)
+        *polar = Jx + Jy - A * c * c;
+}
+
+/* Union area of n discs spanning L, and its derivative in r. */
+static double span_area(unsigned n, double L, double r, double *dA)
+{
+    double s = (L - 2.0 * r) / (double)(n - 1);
+    double A = dem_union_area_line(n, r, s);
+    if (dA) {
+        /* d lens/dr = 4 r acos(s/2r), d lens/ds = -sqrt(4r^2 - s^2), ds/dr = -2/(n-1). */
+        double dl = 0.0;
+        if (s < 2.0 * r && s > 0.0)
+            dl = 4.0 * r * acos(s / (2.0 * r)) + 2.0 * sqrt(4.0 * r * r - s * s) / (double)(n - 1);
+        *dA = 2.0 * (double)n * M_PI * r - (double)(n - 1) * dl;
+    }
+    return A;
+}
+
+int dem_radius_for_area(unsigned n, double L, double area, double *r_out)
+{
+    if (n < 2 || !(L > 0.0) || !(area > 0.0) || !(area < 0.25 * M_PI * L * L))
+        return CARDEM_EINVAL;
+    /* A(r) rises from 0 (r -> 0) to pi L^2/4 (r = L/2): bracket and
+     * Newton, falling back to bisection whenever a step leaves it. */
+    double lo = 0.0, hi = 0.5 * L, r = 0.5 * (lo + hi);
+    for (int it = 0; it < 200; it++) {
+        double dA, f = span_area(n, L, r, &dA) - area;
+        if (f > 0.0)
+            hi = r;
+        else
+            lo = r;
+        double next = dA > 0.0 ? r - f / dA : 0.5 * (lo + hi);
+        if (!(next > lo && next < hi))
+            next = 0.5 * (lo + hi);
+        if (fabs(next - r) <= 1e-15 * L || hi - lo <= 1e-15 * L) {
+            r = next;
+            break;
+        }
+        r = next;
+    }
+    if ((L - 2.0 * r) / (double)(n - 1) > 2.0 * r)
+        return CARDEM_EINVAL; /* the discs would fall apart */
+    *r_out = r;
+    return CARDEM_OK;
+}
+
+/* ---------------------------------------------------------------- */
+/* Building                                                           */
+/* ---------------------------------------------------------------- */
+
+dem_system *dem_create(void)
+{
+    dem_system *s = calloc(1, sizeof *s);
+    if (s) {
+        s->pstart = calloc(1, sizeof *s->pstart);
+        if (!s->pstart) {
+            free(s);
+            return NULL;
+        }
+    }
+    return s;
+}
+
+void dem_free(dem_system *s)
+{
+    if (!s)
+        return;
+    double **d[] = {&s->x,      &s->y,      &s->theta,  &s->vx,     &s->vy,         &s->omega,  &s->fx,
+                    &s->fy,     &s->torque, &s->ext_fx, &s->ext_fy, &s->ext_torque, &s->mass,   &s->inertia,
+                    &s->inv_mx, &s->inv_my, &s->inv_I,  &s->inv_mc, &s->lx,         &s->ly,     &s->px,
+                    &s->py,     &s->radius, &s->g0,     &s->us,     &s->bfn,        &s->bfs,    &s->bfx,
+                    &s->bfy,    &s->bta,    &s->btb};
+    for (size_t k = 0; k < sizeof d / sizeof d[0]; k++)
+        free(*d[k]);
+    free(s->fixed);
+    free(s->pstart);
+    free(s->pbody);
+    free(s->bi);
+    free(s->bj);
+    free(s->btype);
+    free(s->bstate);
+    free(s->breported);
+    free(s->props);
+    free(s->boff);
+    free(s->bref);
+    free(s);
+}
+
+static int grow(void **p, size_t elem, size_t cap)
+{
+    void *q = realloc(*p, elem * cap);
+    if (!q)
+        return -1;
+    *p = q;
+    return 0;
+}
+
+#define GROW(ptr, cap) grow((void **)&(ptr), sizeof *(ptr), (cap))
+
+/* Capacity for `need` entries, doubling from `cap` (at least 64). */
+static size_t next_cap(size_t cap, size_t need)
+{
+    cap = cap ? 2 * cap : 64;
+    while (cap < need)
+        cap *= 2;
+    return cap;
+}
+
+static int reserve_bodies(dem_system *s, size_t need)
+{
+    if (need <= s->cap_bodies)
+        return 0;
+    size_t cap = next_cap(s->cap_bodies, need);
+    if (GROW(s->x, cap) || GROW(s->y, cap) || GROW(s->theta, cap) || GROW(s->vx, cap) || GROW(s->vy, cap) ||
+        GROW(s->omega, cap) || GROW(s->fx, cap) || GROW(s->fy, cap) || GROW(s->torque, cap) ||
+        GROW(s->ext_fx, cap) || GROW(s->ext_fy, cap) || GROW(s->ext_torque, cap) || GROW(s->mass, cap) ||
+        GROW(s->inertia, cap) || GROW(s->inv_mx, cap) || GROW(s->inv_my, cap) || GROW(s->inv_I, cap) ||
+        GROW(s->inv_mc, cap) || GROW(s->fixed, cap))
+        return -1;
+    uint32_t *ps = realloc(s->pstart, (cap + 1) * sizeof *ps);
+    if (!ps)
+        return -1;
+    s->pstart = ps;
+    s->cap_bodies = cap;
+    return 0;
+}
+
+static int reserve_particles(dem_system *s, size_t need)
+{
+    if (need <= s->cap_particles)
+        return 0;
+    size_t cap = next_cap(s->cap_particles, need);
+    if (GROW(s->lx, cap) || GROW(s->ly, cap) || GROW(s->px, cap) || GROW(s->py, cap) || GROW(s->radius, cap) ||
+        GROW(s->pbody, cap))
+        return -1;
+    s->cap_particles = cap;
+    return 0;
+}
+
+static int reserve_bonds(dem_system *s, size_t need)
+{
+    if (need <= s->cap_bonds)
+        return 0;
+    size_t cap = next_cap(s->cap_bonds, need);
+    if (GROW(s->bi, cap) || GROW(s->bj, cap) || GROW(s->btype, cap) || GROW(s->bstate, cap) ||
+        GROW(s->breported, cap) || GROW(s->g0, cap) || GROW(s->us, cap) || GROW(s->bfn, cap) || GROW(s->bfs, cap) ||
+        GROW(s->bfx, cap) || GROW(s->bfy, cap) || GROW(s->bta, cap) || GROW(s->btb, cap))
+        return -1;
+    s->cap_bonds = cap;
+    return 0;
+}
+
+int dem_add_props(dem_system *s, const dem_bond_props *p)
+{
+    if (!(p->kn >= 0.0) || !(p->ks >= 0.0) || !(p->beta_n >= 0.0) || !(p->beta_s >= 0.0) || !isfinite(p->kn) ||
+        !isfinite(p->ks) || !isfinite(p->beta_n) || !isfinite(p->beta_s) || isnan(p->tensile_strength) ||
+        isnan(p->shear_strength) || s->n_props >= UINT16_MAX)
+        return -1;
+    if (s->n_props == s->cap_props) {
+        size_t cap = s->cap_props ? 2 * s->cap_props : 4;
+        if (GROW(s->props, cap))
+            return -1;
+        s->cap_props = cap;
+    }
+    dem_bond_props q = *p;
+    if (!(q.tensile_strength > 0.0))
+        q.tensile_strength = INFINITY;
+    if (!(q.shear_strength > 0.0))
+        q.shear_strength = INFINITY;
+    s->props[s->n_props] = q;
+    return (int)s->n_props++;
+}
+
+static void place_particles(dem_system *s, size_t b)
+{
+    double c = cos(s->theta[b]), sn = sin(s->theta[b]);
+    for (uint32_t p = s->pstart[b]; p < s->pstart[b + 1]; p++) {
+        s->px[p] = s->x[b] + c * s->lx[p] - sn * s->ly[p];
+        s->py[p] = s->y[b] + sn * s->lx[p] + c * s->ly[p];
+    }
+}
+
+static void set_inverses(dem_system *s, size_t b)
+{
+    unsigned f = s->fixed[b];
+    double im = s->mass[b] > 0.0 ? 1.0 / s->mass[b] : 0.0;
+    s->inv_mx[b] = (f & DEM_FIX_X) ? 0.0 : im;
+    s->inv_my[b] = (f & DEM_FIX_Y) ? 0.0 : im;
+    s->inv_I[b] = (f & DEM_FIX_ROT) || !(s->inertia[b] > 0.0) ? 0.0 : 1.0 / s->inertia[b];
+    s->inv_mc[b] = ((f & DEM_FIX_X) && (f & DEM_FIX_Y)) ? 0.0 : im;
+}
+
+long dem_add_body(dem_system *s, double x, double y, double mass, double inertia, unsigned n, const double *lxy,
+                  const double *radii)
+{
+    if (s->finalized || n == 0 || !(mass > 0.0) || !(inertia >= 0.0) || !isfinite(x) || !isfinite(y) ||
+        s->n_particles + n > UINT32_MAX)
+        return -1;
+    for (unsigned k = 0; k < n; k++)
+        if (!(radii[k] > 0.0) || !isfinite(lxy[2 * k]) || !isfinite(lxy[2 * k + 1]))
+            return -1;
+    size_t b = s->n_bodies, p0 = s->n_particles;
+    if (reserve_bodies(s, b + 1) || reserve_particles(s, p0 + n))
+        return -1;
+    s->x[b] = x;
+    s->y[b] = y;
+    s->theta[b] = s->vx[b] = s->vy[b] = s->omega[b] = 0.0;
+    s->fx[b] = s->fy[b] = s->torque[b] = 0.0;
+    s->ext_fx[b] = s->ext_fy[b] = s->ext_torque[b] = 0.0;
+    s->mass[b] = mass;
+    s->inertia[b] = inertia;
+    s->fixed[b] = 0;
+    set_inverses(s, b);
+    for (unsigned k = 0; k < n; k++) {
+        s->lx[p0 + k] = lxy[2 * k];
+        s->ly[p0 + k] = lxy[2 * k + 1];
+        s->radius[p0 + k] = radii[k];
+        s->pbody[p0 + k] = (uint32_t)b;
+    }
+    s->n_particles = p0 + n;
+    s->pstart[b] = (uint32_t)p0;
+    s->pstart[b + 1] = (uint32_t)(p0 + n);
+    s->n_bodies = b + 1;
+    place_particles(s, b);
+    return (long)b;
+}
+
+long dem_add_disc(dem_system *s, double x, double y, double radius, double rho)
+{
+    double m = rho * M_PI * radius * radius, l[2] = {0.0, 0.0};
+    return dem_add_body(s, x, y, m, 0.5 * m * radius * radius, 1, l, &radius);
+}
+
+long dem_add_line_clump(dem_system *s, double x0, double y0, double x1, double y1, unsigned n, double radius,
+                        double rho)
+{
+    if (n == 0 || n > 4096 || !(radius > 0.0))
+        return -1;
+    double len = hypot(x1 - x0, y1 - y0);
+    if (n > 1 && !(len > 0.0))
+        return -1;
+    double ex = n > 1 ? (x1 - x0) / len : 1.0, ey = n > 1 ? (y1 - y0) / len : 0.0;
+    double u[4096], lxy[2 * 4096], radii[4096];
+    for (unsigned k = 0; k < n; k++) {
+        u[k] = n > 1 ? len * ((double)k / (double)(n - 1) - 0.5) : 0.0;
+        lxy[2 * k] = u[k] * ex;
+        lxy[2 * k + 1] = u[k] * ey;
+        radii[k] = radius;
+    }
+    double A, c, J;
+    dem_union_line_moments(n, u, radius, &A, &c, &J);
+    return dem_add_body(s, 0.5 * (x0 + x1), 0.5 * (y0 + y1), rho * A, rho * J, n, lxy, radii);
+}
+
+void dem_fix(dem_system *s, size_t body, unsigned flags)
+{
+    s->fixed[body] |= (uint8_t)(flags & DEM_FIX_ALL);
+    set_inverses(s, body);
+}
+
+static double surface_gap(const dem_system *s, size_t i, size_t j)
+{
+    /* the same expression as the bond loop, so a rest gap taken here gives
+     * exactly zero force there */
+    double dx = s->px[j] - s->px[i], dy = s->py[j] - s->py[i];
+    return sqrt(dx * dx + dy * dy) - s->radius[i] - s->radius[j];
+}
+
+long dem_add_bond(dem_system *s, size_t i, size_t j, unsigned type)
+{
+    if (s->finalized || i >= s->n_particles || j >= s->n_particles || s->pbody[i] == s->pbody[j] ||
+        type >= s->n_props || s->n_bonds >= UINT32_MAX / 2)
+        return -1;
+    size_t b = s->n_bonds;
+    if (reserve_bonds(s, b + 1))
+        return -1;
+    s->bi[b] = (uint32_t)i;
+    s->bj[b] = (uint32_t)j;
+    s->btype[b] = (uint16_t)type;
+    s->bstate[b] = DEM_BOND_INTACT;
+    s->breported[b] = 0;
+    s->g0[b] = surface_gap(s, i, j);
+    s->us[b] = s->bfn[b] = s->bfs[b] = s->bfx[b] = s->bfy[b] = s->bta[b] = s->btb[b] = 0.0;
+    s->n_bonds = b + 1;
+    return (long)b;
+}
+
+int dem_from_tissue(const cardem_tissue *t, double rho, const dem_bond_props *props, dem_rest_rule rest,
+                    dem_system **out)
+{
+    *out = NULL;
+    unsigned np = t->particles_per_cell;
+    if (np == 0 || t->n_cells == 0 || !(t->particle_radius_um > 0.0) || !(rho > 0.0))
+        return CARDEM_EINVAL;
+    dem_system *s = dem_create();
+    if (!s)
+        return CARDEM_ENOMEM;
+    if (dem_add_props(s, props) != 0) {
+        dem_free(s);
+        return CARDEM_EINVAL;
+    }
+    double half = 0.5 * (double)(np - 1) * t->particle_spacing_um;
+    if (reserve_bodies(s, t->n_cells) || reserve_particles(s, t->n_cells * np) || reserve_bonds(s, t->n_bonds)) {
+        dem_free(s);
+        return CARDEM_ENOMEM;
+    }
+    for (size_t c = 0; c < t->n_cells; c++) {
+        long b = dem_add_line_clump(s, t->x_um[c], t->y_um[c] - half, t->x_um[c], t->y_um[c] + half, np,
+                                    t->particle_radius_um, rho);
+        if (b != (long)c) {
+            dem_free(s);
+            return CARDEM_EINVAL;
+        }
+    }
+    for (size_t k = 0; k < t->n_bonds; k++) {
+        size_t i = (size_t)t->bond_cell[2 * k] * np + t->bond_particle[2 * k];
+        size_t j = (size_t)t->bond_cell[2 * k + 1] * np + t->bond_particle[2 * k + 1];
+        if (dem_add_bond(s, i, j, 0) != (long)k) {
+            dem_free(s);
+            return CARDEM_EINVAL;
+        }
+        if (rest == DEM_REST_TOUCHING)
+            s->g0[k] = 0.0;
+    }
+    *out = s;
+    return CARDEM_OK;
+}
+
+/* ---------------------------------------------------------------- */
+/* The three loops of a step                                          */
+/* ---------------------------------------------------------------- */
+
+typedef struct {
+    dem_system *s;
+    double h;           /* step of this loop (0: evaluate only) */
+    atomic_size_t broke; /* bonds broken in this bond loop */
+} loop_ctx;
+
+/* First half kick and drift; particle positions follow their body. */
+static void loop_kick_drift(void *arg, size_t b0, size_t b1)
+{
+    loop_ctx *L = arg;
+    dem_system *s = L->s;
+    double h = L->h, hh = 0.5 * h;
+    for (size_t b = b0; b < b1; b++) {
+        s->vx[b] += hh * s->fx[b] * s->inv_mx[b];
+        s->vy[b] += hh * s->fy[b] * s->inv_my[b];
+        s->omega[b] += hh * s->torque[b] * s->inv_I[b];
+        s->x[b] += h * s->vx[b];
+        s->y[b] += h * s->vy[b];
+        s->theta[b] += h * s->omega[b];
+        uint32_t p0 = s->pstart[b], p1 = s->pstart[b + 1];
+        if (p1 == p0 + 1 && s->lx[p0] == 0.0 && s->ly[p0] == 0.0) {
+            s->px[p0] = s->x[b];
+            s->py[p0] = s->y[b];
+        } else {
+            place_particles(s, b);
+        }
+    }
+}
+
+/* Bond forces from the new positions and the half-step velocities; each
+ * bond writes only its own record. */
+static void loop_bonds(void *arg, size_t k0, size_t k1)
+{
+    loop_ctx *L = arg;
+    dem_system *s = L->s;
+    double h = L->h;
+    for (size_t k = k0; k < k1; k++) {
+        if (s->bstate[k] != DEM_BOND_INTACT) {
+            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
+            continue;
+        }
+        const dem_bond_props *P = &s->props[s->btype[k]];
+        uint32_t i = s->bi[k], j = s->bj[k], A = s->pbody[i], B = s->pbody[j];
+        double dx = s->px[j] - s->px[i], dy = s->py[j] - s->py[i], d = sqrt(dx * dx + dy * dy);
+        double nx = 1.0, ny = 0.0;
+        if (d > 0.0) {
+            nx = dx / d;
+            ny = dy / d;
+        }
+        double tx = -ny, ty = nx;
+        double g = d - s->radius[i] - s->radius[j], li = s->radius[i] + 0.5 * g;
+        double cx = s->px[i] + li * nx, cy = s->py[i] + li * ny;
+        double rax = cx - s->x[A], ray = cy - s->y[A], rbx = cx - s->x[B], rby = cy - s->y[B];
+        double vrx = (s->vx[B] - s->omega[B] * rby) - (s->vx[A] - s->omega[A] * ray);
+        double vry = (s->vy[B] + s->omega[B] * rbx) - (s->vy[A] + s->omega[A] * rax);
+        double vn = vrx * nx + vry * ny, vt = vrx * tx + vry * ty;
+        double us = s->us[k] + vt * h;
+        s->us[k] = us;
+        double fn = -P->kn * (g - s->g0[k]), fs = -P->ks * us;
+        if (-fn > P->tensile_strength || fabs(fs) > P->shear_strength) {
+            s->bstate[k] = DEM_BOND_BROKEN;
+            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
+            atomic_fetch_add_explicit(&L->broke, 1, memory_order_relaxed);
+            continue;
+        }
+        if (P->beta_n > 0.0 || P->beta_s > 0.0) {
+            double im = s->inv_mc[A] + s->inv_mc[B];
+            if (im > 0.0) {
+                double mc = 1.0 / im;
+                fn -= 2.0 * P->beta_n * sqrt(mc * P->kn) * vn;
+                fs -= 2.0 * P->beta_s * sqrt(mc * P->ks) * vt;
+            }
+        }
+        double Fx = fn * nx + fs * tx, Fy = fn * ny + fs * ty;
+        s->bfn[k] = fn;
+        s->bfs[k] = fs;
+        s->bfx[k] = Fx;
+        s->bfy[k] = Fy;
+        s->btb[k] = rbx * Fy - rby * Fx;
+        s->bta[k] = -(rax * Fy - ray * Fx);
+    }
+}
+
+/* Each body gathers its bonds in increasing bond order; second half kick. */
+static void loop_gather_kick(void *arg, size_t b0, size_t b1)
+{
+    loop_ctx *L = arg;
+    dem_system *s = L->s;
+    double hh = 0.5 * L->h;
+    for (size_t b = b0; b < b1; b++) {
+        double Fx = s->ext_fx[b], Fy = s->ext_fy[b], T = s->ext_torque[b];
+        for (uint32_t q = s->boff[b]; q < s->boff[b + 1]; q++) {
+            uint32_t r = s->bref[q], k = r >> 1;
+            if (r & 1u) {
+                Fx += s->bfx[k];
+                Fy += s->bfy[k];
+                T += s->btb[k];
+            } else {
+                Fx -= s->bfx[k];
+                Fy -= s->bfy[k];
+                T += s->bta[k];
+            }
+        }
+        s->fx[b] = Fx;
+        s->fy[b] = Fy;
+        s->torque[b] = T;
+        s->vx[b] += hh * Fx * s->inv_mx[b];
+        s->vy[b] += hh * Fy * s->inv_my[b];
+        s->omega[b] += hh * T * s->inv_I[b];
+    }
+}
+
+static void run_loop(const dem_par *par, size_t n, dem_range_fn fn, loop_ctx *L)
+{
+    if (n == 0)
+        return;
+    if (par && par->fn)
+        par->fn(par->ctx, n, fn, L);
+    else
+        fn(L, 0, n);
+}
+
+static size_t evaluate(dem_system *s, double h, const dem_par *par)
+{
+    loop_ctx L = {.s = s, .h = h};
+    atomic_init(&L.broke, 0);
+    run_loop(par, s->n_bodies, loop_kick_drift, &L);
+    run_loop(par, s->n_bonds, loop_bonds, &L);
+    run_loop(par, s->n_bodies, loop_gather_kick, &L);
+    size_t broke = atomic_load(&L.broke);
+    s->n_broken += broke;
+    return broke;
+}
+
+int dem_finalize(dem_system *s)
+{
+    if (s->finalized)
+        return CARDEM_EINVAL;
+    size_t nb = s->n_bodies;
+    s->boff = calloc(nb + 1, sizeof *s->boff);
+    s->bref = malloc((2 * s->n_bonds + 1) * sizeof *s->bref);
+    if (!s->boff || !s->bref)
+        return CARDEM_ENOMEM;
+    for (size_t k = 0; k < s->n_bonds; k++) {
+        s->boff[s->pbody[s->bi[k]] + 1]++;
+        s->boff[s->pbody[s->bj[k]] + 1]++;
+    }
+    for (size_t b = 0; b < nb; b++)
+        s->boff[b + 1] += s->boff[b];
+    uint32_t *fill = malloc((nb + 1) * sizeof *fill);
+    if (!fill)
+        return CARDEM_ENOMEM;
+    memcpy(fill, s->boff, (nb + 1) * sizeof *fill);
+    /* Bonds in increasing order, so each body's list is sorted. */
+    for (size_t k = 0; k < s->n_bonds; k++) {
+        s->bref[fill[s->pbody[s->bi[k]]]++] = (uint32_t)(2 * k);
+        s->bref[fill[s->pbody[s->bj[k]]]++] = (uint32_t)(2 * k + 1);
+    }
+    free(fill);
+    s->finalized = 1;
+    evaluate(s, 0.0, NULL);
+    return CARDEM_OK;
+}
+
+void dem_refresh_forces(dem_system *s, const dem_par *par)
+{
+    evaluate(s, 0.0, par);
+}
+
+size_t dem_step(dem_system *s, double h, const dem_par *par)
+{
+    size_t broke = evaluate(s, h, par);
+    s->time += h;
+    s->steps++;
+    return broke;
+}
+
+/* ---------------------------------------------------------------- */
+/* Diagnostics                                                        */
+/* ---------------------------------------------------------------- */
+
+dem_dt_estimate dem_critical_step(const dem_system *s)
+{
+    dem_dt_estimate e = {.dt = INFINITY, .dt_translation = INFINITY, .dt_rotation = INFINITY};
+    size_t nb = s->n_bodies;
+    double *kt = calloc(nb ? 3 * nb : 1, sizeof *kt);
+    if (!kt)
+        return e;
+    double *kr = kt + nb, *beta = kt + 2 * nb;
+    for (size_t k = 0; k < s->n_bonds; k++) {
+        if (s->bstate[k] != DEM_BOND_INTACT)
+            continue;
+        const dem_bond_props *P = &s->props[s->btype[k]];
+        uint32_t i = s->bi[k], j = s->bj[k], A = s->pbody[i], B = s->pbody[j];
+        double dx = s->px[j] - s->px[i], dy = s->py[j] - s->py[i], d = hypot(dx, dy);
+        double nx = d > 0.0 ? dx / d : 1.0, ny = d > 0.0 ? dy / d : 0.0;
+        double li = s->radius[i] + 0.5 * (d - s->radius[i] - s->radius[j]);
+        double cx = s->px[i] + li * nx, cy = s->py[i] + li * ny;
+        uint32_t bodies[2] = {A, B};
+        for (int side = 0; side < 2; side++) {
+            uint32_t b = bodies[side];
+            double rx = cx - s->x[b], ry = cy - s->y[b];
+            double cross = rx * ny - ry * nx, dot = rx * nx + ry * ny;
+            kt[b] += P->kn + P->ks;
+            kr[b] += P->kn * cross * cross + P->ks * dot * dot;
+            beta[b] = fmax(beta[b], fmax(P->beta_n, P->beta_s));
+        }
+    }
+    for (size_t b = 0; b < nb; b++) {
+        double damp = sqrt(1.0 + beta[b] * beta[b]) - beta[b];
+        int free_tr = (s->fixed[b] & (DEM_FIX_X | DEM_FIX_Y)) != (DEM_FIX_X | DEM_FIX_Y);
+        if (free_tr && kt[b] > 0.0) {
+            double dt = sqrt(s->mass[b] / kt[b]) * damp;
+            if (dt < e.dt_translation) {
+                e.dt_translation = dt;
+                e.body_translation = b;
+            }
+        }
+        if (!(s->fixed[b] & DEM_FIX_ROT) && s->inertia[b] > 0.0 && kr[b] > 0.0) {
+            double dt = sqrt(s->inertia[b] / kr[b]) * damp;
+            if (dt < e.dt_rotation) {
+                e.dt_rotation = dt;
+                e.body_rotation = b;
+            }
+        }
+    }
+    free(kt);
+    e.dt = fmin(e.dt_translation, e.dt_rotation);
+    return e;
+}
+
+double dem_kinetic_energy(const dem_system *s)
+{
+    double E = 0.0;
+    for (size_t b = 0; b < s->n_bodies; b++)
+        E += 0.5 * s->mass[b] * (s->vx[b] * s->vx[b] + s->vy[b] * s->vy[b]) +
+             0.5 * s->inertia[b] * s->omega[b] * s->omega[b];
+    return E;
+}
+
+double dem_potential_energy(const dem_system *s)
+{
+    double E = 0.0;
+    for (size_t k = 0; k < s->n_bonds; k++) {
+        if (s->bstate[k] != DEM_BOND_INTACT)
+            continue;
+        const dem_bond_props *P = &s->props[s->btype[k]];
+        double dg = surface_gap(s, s->bi[k], s->bj[k]) - s->g0[k];
+        E += 0.5 * P->kn * dg * dg + 0.5 * P->ks * s->us[k] * s->us[k];
+    }
+    return E;
+}
+
+void dem_bond_virial(const dem_system *s, double W[4])
+{
+    W[0] = W[1] = W[2] = W[3] = 0.0;
+    for (size_t k = 0; k < s->n_bonds; k++) {
+        if (s->bstate[k] != DEM_BOND_INTACT)
+            continue;
+        double dx = s->px[s->bj[k]] - s->px[s->bi[k]], dy = s->py[s->bj[k]] - s->py[s->bi[k]];
+        W[0] += s->bfx[k] * dx;
+        W[1] += s->bfx[k] * dy;
+        W[2] += s->bfy[k] * dx;
+        W[3] += s->bfy[k] * dy;
+    }
+}
+
+size_t dem_take_broken(dem_system *s, uint32_t *out, size_t cap)
+{
+    size_t n = 0;
+    if (s->n_reported == s->n_broken)
+        return 0;
+    for (size_t k = 0; k < s->n_bonds && n < cap; k++)
+        if (s->bstate[k] == DEM_BOND_BROKEN && !s->breported[k]) {
+            s->breported[k] = 1;
+            out[n++] = (uint32_t)k;
+        }
+    s->n_reported += n;
+    return n;
+}
+
+void dem_set_shape(dem_system *s, size_t body, const double *lxy, double radius, double inertia)
+{
+    for (uint32_t p = s->pstart[body], k = 0; p < s->pstart[body + 1]; p++, k++) {
+        s->lx[p] = lxy[2 * k];
+        s->ly[p] = lxy[2 * k + 1];
+        s->radius[p] = radius;
+    }
+    s->inertia[body] = inertia;
+    set_inverses(s, body);
+    place_particles(s, body);
+}

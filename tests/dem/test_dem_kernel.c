@@ -1,0 +1,895 @@
+/* test_dem_kernel — the DEM kernel (modules/dem/dem_kernel.[ch]) against
+ * the six verification cases of ../shared/reference/dem.md, each with a
+ * known answer, plus the clump geometry, bond breaking, conservation and
+ * split independence. Plain units (m = 1, R = 1): every formula is
+ * unit-free. Each tolerance says in its comment why it is what it is. */
+#include <check.h>
+#include <omp.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dem_kernel.h"
+#include "tissue.h"
+
+/* Density giving a unit disc of radius 1 the mass 1 (I = 1/2). */
+static const double RHO1 = 1.0 / M_PI;
+
+static dem_bond_props props(double kn, double ks, double bn, double bs)
+{
+    dem_bond_props p = {.kn = kn, .ks = ks, .beta_n = bn, .beta_s = bs};
+    return p;
+}
+
+/* Two unit discs touching at x = 1, bonded. */
+static dem_system *two_discs(dem_bond_props p)
+{
+    dem_system *s = dem_create();
+    ck_assert_ptr_nonnull(s);
+    ck_assert_int_eq(dem_add_props(s, &p), 0);
+    ck_assert_int_eq(dem_add_disc(s, 0.0, 0.0, 1.0, RHO1), 0);
+    ck_assert_int_eq(dem_add_disc(s, 2.0, 0.0, 1.0, RHO1), 1);
+    ck_assert_int_eq(dem_add_bond(s, 0, 1, 0), 0);
+    return s;
+}
+
+/* Upward zero crossings of a sampled signal, linearly interpolated. */
+typedef struct {
+    double prev, t_prev;
+    int have;
+    size_t count;
+    double first, last;
+    double times[4096];
+} crossings;
+
+static void cross_feed(crossings *c, double t, double v)
+{
+    if (c->have && c->prev < 0.0 && v >= 0.0) {
+        double tc = c->t_prev + (t - c->t_prev) * (-c->prev) / (v - c->prev);
+        if (c->count == 0)
+            c->first = tc;
+        c->last = tc;
+        if (c->count < 4096)
+            c->times[c->count] = tc;
+        c->count++;
+    }
+    c->prev = v;
+    c->t_prev = t;
+    c->have = 1;
+}
+
+static double cross_period(const crossings *c)
+{
+    ck_assert_uint_gt(c->count, 2);
+    return (c->last - c->first) / (double)(c->count - 1);
+}
+
+static double bond_stretch(const dem_system *s, size_t k)
+{
+    uint32_t i = s->bi[k], j = s->bj[k];
+    return hypot(s->px[j] - s->px[i], s->py[j] - s->py[i]) - s->radius[i] - s->radius[j] - s->g0[k];
+}
+
+static double vv_period(double omega, double h)
+{
+    return 2.0 * M_PI / ((2.0 / h) * asin(0.5 * omega * h));
+}
+
+/* ---------------------------------------------------------------- */
+/* Case 1: two bodies, normal direction                               */
+/* ---------------------------------------------------------------- */
+
+START_TEST(case1_two_body_period)
+{
+    /* m = 1 each, m_c = 1/2, kn = 1/2: omega = 1; omega h = 0.707, where
+     * the Verlet period is 2.2 % shorter than the continuum's. */
+    dem_system *s = two_discs(props(0.5, 0.0, 0.0, 0.0));
+    s->vx[0] = -1e-3;
+    s->vx[1] = 1e-3;
+    ck_assert_int_eq(dem_finalize(s), 0);
+    double h = 0.707, T = vv_period(1.0, h);
+    crossings c = {0};
+    for (int n = 0; n < 9000; n++) { /* 1000 periods */
+        dem_step(s, h, NULL);
+        cross_feed(&c, s->time, bond_stretch(s, 0));
+    }
+    double Tm = cross_period(&c);
+    /* Linear interpolation puts a crossing of a sine sampled every
+     * omega h = 0.707 rad within (omega h)^3/24 = 0.015 rad; over 999
+     * periods the period is then within 0.03 / (2 pi 999) = 5e-6. */
+    ck_assert_msg(fabs(Tm / T - 1.0) < 1e-5, "period %.9f, Verlet %.9f", Tm, T);
+    /* ...and it is not the continuum period 2 pi (2.2 % away). */
+    ck_assert_msg(fabs(Tm / (2.0 * M_PI) - 1.0) > 0.02, "period %.9f", Tm);
+    dem_free(s);
+}
+END_TEST
+
+START_TEST(case1_damped_envelope_restitution)
+{
+    /* omega = 1, beta = 0.3, omega h = 0.01. */
+    const double beta = 0.3, h = 0.01;
+    dem_system *s = two_discs(props(0.5, 0.0, beta, 0.0));
+    s->vx[0] = -1e-3;
+    s->vx[1] = 1e-3;
+    ck_assert_int_eq(dem_finalize(s), 0);
+    double peaks[16], vcross[16], prev = 0.0, prev2 = 0.0, vprev = 0.0, tprev = 0.0;
+    int np = 0, nv = 0;
+    crossings c = {0};
+    for (int n = 0; n < 3000 && (np < 4 || nv < 6); n++) {
+        dem_step(s, h, NULL);
+        double x = bond_stretch(s, 0), v = s->vx[1] - s->vx[0];
+        /* positive peaks (parabolic interpolation through three samples) */
+        if (n >= 2 && prev > prev2 && prev >= x && prev > 0.0 && np < 16) {
+            double a = 0.5 * (x + prev2) - prev, b = 0.5 * (x - prev2);
+            peaks[np++] = prev - b * b / (4.0 * a);
+        }
+        /* |relative velocity| at every zero crossing of the stretch */
+        if (n >= 1 && ((prev < 0.0) != (x < 0.0)) && nv < 16) {
+            double f = -prev / (x - prev);
+            vcross[nv++] = fabs(vprev + f * (v - vprev));
+        }
+        cross_feed(&c, s->time, x);
+        prev2 = prev;
+        prev = x;
+        vprev = v;
+        tprev = s->time;
+    }
+    (void)tprev;
+    ck_assert_int_ge(np, 3);
+    ck_assert_int_ge(nv, 5);
+    double wd = sqrt(1.0 - beta * beta), Td = 2.0 * M_PI / wd, e = exp(-M_PI * beta / wd);
+    /* The exact discrete solution: the dashpot acts on the half-step
+     * velocity, so (x, h v) advance by [[1 - w, a], [-w, a]] with
+     * w = (omega h)^2, a = 1 - 2 beta omega h: |lambda| = sqrt(a) per
+     * step and cos(theta) = (1 - w + a) / (2 sqrt a). */
+    double w = h * h, a = 1.0 - 2.0 * beta * h, th = acos((1.0 - w + a) / (2.0 * sqrt(a)));
+    double Tdisc = 2.0 * M_PI * h / th, rate_disc = -log(a) / (2.0 * h), e_disc = pow(a, Tdisc / (4.0 * h));
+    double Tm = (c.times[c.count - 1] - c.times[0]) / (double)(c.count - 1);
+    double decay = log(peaks[0] / peaks[1]) / Tm, decay2 = log(peaks[1] / peaks[2]) / Tm;
+    /* against the discrete solution: interpolation errors only (crossings
+     * (omega h)^3/24 = 4e-8 rad; parabolic peaks ~(omega h)^4): 1e-5 */
+    ck_assert_msg(fabs(Tm / Tdisc - 1.0) < 1e-5, "damped period %.8f, discrete %.8f", Tm, Tdisc);
+    ck_assert_msg(fabs(decay / rate_disc - 1.0) < 1e-5, "decay %.8f, discrete %.8f", decay, rate_disc);
+    ck_assert_msg(fabs(decay2 / rate_disc - 1.0) < 1e-5, "decay %.8f, discrete %.8f", decay2, rate_disc);
+    /* against the continuum (envelope exp(-beta omega t), frequency
+     * omega sqrt(1 - beta^2), restitution exp(-pi beta / sqrt(1 - beta^2))):
+     * the half-step lag shifts rate and frequency by O(beta omega h)
+     * (0.3 % and 0.14 % here): allow 2 beta omega h = 0.6 %. */
+    ck_assert_msg(fabs(decay / beta - 1.0) < 2.0 * beta * h, "decay rate %.6f, beta omega %.6f", decay, beta);
+    ck_assert_msg(fabs(Tm / Td - 1.0) < 2.0 * beta * h, "damped period %.6f, continuum %.6f", Tm, Td);
+    for (int k = 1; k < 5; k++) {
+        double em = vcross[k] / vcross[k - 1];
+        /* linear interpolation of v at its extremum: (omega h)^2/8 ~ 1e-5 */
+        ck_assert_msg(fabs(em / e_disc - 1.0) < 1e-4, "restitution %.8f, discrete %.8f", em, e_disc);
+        ck_assert_msg(fabs(em / e - 1.0) < 2.0 * beta * h, "restitution %.6f, continuum %.6f", em, e);
+    }
+    dem_free(s);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- */
+/* Case 2: shear spring between two free equal discs                   */
+/* ---------------------------------------------------------------- */
+
+static double shear_period(int locked, double ks, double h, double periods_est)
+{
+    dem_system *s = two_discs(props(10.0, ks, 0.0, 0.0));
+    const double v = 1e-7; /* small: the geometric coupling is O((v/omega)^2) */
+    s->vy[0] = -v;
+    s->vy[1] = v;
+    if (locked) {
+        dem_fix(s, 0, DEM_FIX_ROT);
+        dem_fix(s, 1, DEM_FIX_ROT);
+    } else {
+        /* the pure shear mode: zero angular momentum, spins -2v/R */
+        s->omega[0] = s->omega[1] = -2.0 * v;
+    }
+    ck_assert_int_eq(dem_finalize(s), 0);
+    crossings c = {0};
+    long steps = (long)(periods_est / h);
+    for (long n = 0; n < steps; n++) {
+        dem_step(s, h, NULL);
+        cross_feed(&c, s->time, s->us[0]);
+    }
+    double T = cross_period(&c);
+    dem_free(s);
+    return T;
+}
+
+START_TEST(case2_shear_free_and_locked)
+{
+    /* ks = 1/6: free omega^2 = 6 ks/m = 1; locked 2 ks/m = 1/3. */
+    const double ks = 1.0 / 6.0, h = 0.1;
+    double Tf = shear_period(0, ks, h, 500 * 2 * M_PI), Tl = shear_period(1, ks, h, 300 * 2 * M_PI * sqrt(3.0));
+    double wf = sqrt(6.0 * ks), wl = sqrt(2.0 * ks);
+    /* crossing interpolation at omega h <= 0.1: (0.1)^3/24 rad per
+     * crossing over >= 300 periods: < 1e-7; allow 1e-6. A wrong lever arm
+     * or a missing omega x r would move omega^2 by tens of %. */
+    ck_assert_msg(fabs(Tf / vv_period(wf, h) - 1.0) < 1e-6, "free: %.9f vs %.9f", Tf, vv_period(wf, h));
+    ck_assert_msg(fabs(Tl / vv_period(wl, h) - 1.0) < 1e-6, "locked: %.9f vs %.9f", Tl, vv_period(wl, h));
+}
+END_TEST
+
+/* ---------------------------------------------------------------- */
+/* Case 3: critical time step                                         */
+/* ---------------------------------------------------------------- */
+
+static uint64_t lcg(uint64_t *st)
+{
+    *st = *st * 6364136223846793005ULL + 1442695040888963407ULL;
+    return *st >> 11;
+}
+
+static double urand(uint64_t *st)
+{
+    return (double)lcg(st) * 0x1.0p-53 - 0.5;
+}
+
+/* A free chain of N unit discs (kn = 1, no shear), random x-displacements;
+ * returns 1 when the largest displacement grows past 1e6 times the start
+ * within `steps`. */
+static dem_system *chain(int N, double kn, double beta)
+{
+    dem_system *s = dem_create();
+    dem_bond_props p = props(kn, 0.0, beta, 0.0);
+    dem_add_props(s, &p);
+    for (int k = 0; k < N; k++)
+        dem_add_disc(s, 2.0 * k, 0.0, 1.0, RHO1);
+    for (int k = 0; k + 1 < N; k++)
+        dem_add_bond(s, (size_t)k, (size_t)k + 1, 0);
+    return s;
+}
+
+static int blows_up(int N, double beta, double h, long steps)
+{
+    dem_system *s = chain(N, 1.0, beta);
+    uint64_t st = 12345;
+    for (int k = 0; k < N; k++)
+        s->x[k] += 1e-6 * urand(&st);
+    for (int k = 0; k < N; k++)
+        s->px[k] = s->x[k];
+    ck_assert_int_eq(dem_finalize(s), 0);
+    int blown = 0;
+    for (long n = 0; n < steps && !blown; n++) {
+        dem_step(s, h, NULL);
+        for (int k = 0; k < N; k++)
+            if (!(fabs(s->x[k] - 2.0 * k) < 1.0))
+                blown = 1;
+    }
+    dem_free(s);
+    return blown;
+}
+
+static double measured_limit(int N, double beta, double lo, double hi, long steps)
+{
+    for (int it = 0; it < 30; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (blows_up(N, beta, mid, steps))
+            hi = mid;
+        else
+            lo = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+START_TEST(case3_critical_step)
+{
+    /* free chain, N = 10, m = k = 1: h_c = sqrt(m/k) / cos(pi / 2N) */
+    const int N = 10;
+    double hc = 1.0 / cos(M_PI / (2.0 * N));
+    ck_assert_msg(!blows_up(N, 0.0, 0.98 * hc, 20000), "stable at 0.98 h_c");
+    ck_assert_msg(blows_up(N, 0.0, 1.02 * hc, 20000), "unstable at 1.02 h_c");
+    /* Bisection on the blow-up: 6000 steps amplify by |lambda|^6000 with
+     * |lambda| - 1 ~ 2 sqrt(delta) just above h_c (1 + delta), so a factor
+     * 1e6 / 1e-6 = 1e12 is reached for delta >~ 2e-5: the threshold is
+     * found to 1e-4. */
+    double hm = measured_limit(N, 0.0, 0.9 * hc, 1.1 * hc, 6000);
+    ck_assert_msg(fabs(hm / hc - 1.0) < 1e-4, "chain: measured %.6f, theory %.6f", hm, hc);
+    /* two bodies: h_c = 2 / omega, omega = sqrt(k / m_c) = sqrt 2 */
+    double h2 = measured_limit(2, 0.0, 1.0, 2.0, 6000);
+    ck_assert_msg(fabs(h2 / sqrt(2.0) - 1.0) < 1e-4, "two bodies: measured %.6f, theory %.6f", h2, sqrt(2.0));
+    /* damped (beta = 0.5): (2/omega)(sqrt(1 + beta^2) - beta). Here a real
+     * eigenvalue crosses -1, so |lambda| - 1 grows only linearly in delta
+     * (~0.7 delta): 1e5 steps resolve delta ~ 4e-4 ... allow 1e-3. */
+    double hd = measured_limit(2, 0.5, 0.5, 1.5, 100000), hdt = sqrt(2.0) * (sqrt(1.25) - 0.5);
+    ck_assert_msg(fabs(hd / hdt - 1.0) < 1e-3, "damped: measured %.6f, theory %.6f", hd, hdt);
+    /* The PFC estimate: interior body sqrt(m / 2k), below the measured
+     * limit (safe) by the factor sqrt 2 cos(pi/2N) for the chain. */
+    dem_system *s = chain(N, 1.0, 0.0);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    dem_dt_estimate e = dem_critical_step(s);
+    ck_assert_double_eq_tol(e.dt_translation, sqrt(0.5), 1e-14);
+    ck_assert(isinf(e.dt_rotation)); /* central forces only: no rotational stiffness */
+    ck_assert(e.dt < hm);
+    dem_free(s);
+    s = chain(2, 1.0, 0.5);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    e = dem_critical_step(s);
+    ck_assert_double_eq_tol(e.dt, sqrt(1.25) - 0.5, 1e-14);
+    ck_assert(e.dt < hd);
+    dem_free(s);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- */
+/* Case 4: energy                                                     */
+/* ---------------------------------------------------------------- */
+
+/* Velocity Verlet conserves exactly, for a linear system, the shadow
+ * energy E - (h^2/8) F^T M^-1 F (for x'' = -w^2 x: v^2/2 + w^2 x^2 (1 -
+ * (w h)^2/4)/2): its drift measures the integrator free of the on-step
+ * swing. */
+static double shadow_energy(const dem_system *s, double h)
+{
+    double c = 0.0;
+    for (size_t b = 0; b < s->n_bodies; b++)
+        c += s->fx[b] * s->fx[b] * s->inv_mx[b] + s->fy[b] * s->fy[b] * s->inv_my[b] +
+             s->torque[b] * s->torque[b] * s->inv_I[b];
+    return dem_kinetic_energy(s) + dem_potential_energy(s) - h * h / 8.0 * c;
+}
+
+START_TEST(case4_energy_two_body)
+{
+    const double h = 0.2; /* omega h = 0.2 */
+    dem_system *s = two_discs(props(0.5, 0.0, 0.0, 0.0));
+    s->vx[0] = -1e-1;
+    s->vx[1] = 1e-1;
+    ck_assert_int_eq(dem_finalize(s), 0);
+    long steps = (long)(1000 * 2.0 * M_PI / h);
+    double emin = INFINITY, emax = 0.0, S0 = shadow_energy(s, h), Smax = 0.0;
+    for (long n = 0; n < steps; n++) {
+        dem_step(s, h, NULL);
+        double E = dem_kinetic_energy(s) + dem_potential_energy(s);
+        emin = fmin(emin, E);
+        emax = fmax(emax, E);
+        Smax = fmax(Smax, fabs(shadow_energy(s, h) / S0 - 1.0));
+    }
+    /* The energy swings by q/(1 - q), q = (omega h)^2/4 = 0.01; the
+     * extremes are sampled within a phase of ~1e-3 over 1000
+     * incommensurate periods (relative error ~1e-6); allow 1e-4. */
+    double q = 0.25 * h * h, swing = (emax - emin) / emin;
+    ck_assert_msg(fabs(swing / (q / (1.0 - q)) - 1.0) < 1e-4, "swing %.8g, expected %.8g", swing, q / (1 - q));
+    /* No drift: the shadow energy stays put to round-off. Positions of
+     * size 2 carry a stretch of 0.1, so each step rounds it by ~2e-16 x
+     * 2 / 0.1 = 4e-15, a random walk of ~1e-12 over 31400 steps; allow
+     * 1e-11, a billion times below the swing (at a stretch of 1e-3 the
+     * same round-off gives 1.4e-11, as measured). RK4 at omega h = 0.2 would lose
+     * ~(omega h)^6/144 per step: 14 % here. */
+    ck_assert_msg(Smax < 1e-11, "shadow energy drifts by %.3g", Smax);
+    dem_free(s);
+}
+END_TEST
+
+/* Seven unit discs of a triangular lattice (spacing 2) around the origin
+ * and their 12 bonds, bond type 0. */
+static void add_hexagon(dem_system *s)
+{
+    dem_add_disc(s, 0.0, 0.0, 1.0, RHO1);
+    for (int k = 0; k < 6; k++)
+        dem_add_disc(s, 2.0 * cos(k * M_PI / 3.0), 2.0 * sin(k * M_PI / 3.0), 1.0, RHO1);
+    for (int k = 1; k <= 6; k++) {
+        dem_add_bond(s, 0, (size_t)k, 0);
+        dem_add_bond(s, (size_t)k, (size_t)(k % 6 + 1), 0);
+    }
+}
+
+/* A hexagon of 7 unit discs plus three 3-disc clumps around it, all
+ * bonded with normal and shear springs, free rotation: the rotation
+ * integrator and the incremental shear under drift. */
+static dem_system *network(double kn, double ks, double bn, double bs)
+{
+    dem_system *s = dem_create();
+    dem_bond_props p = props(kn, ks, bn, bs);
+    dem_add_props(s, &p);
+    add_hexagon(s);
+    /* clumps of three unit discs spacing 1, radial, outside discs 1, 3, 5 */
+    for (int c = 0; c < 3; c++) {
+        double a = 2.0 * c * M_PI / 3.0, ex = cos(a), ey = sin(a);
+        size_t p0 = s->n_particles;
+        dem_add_line_clump(s, 4.0 * ex, 4.0 * ey, 6.0 * ex, 6.0 * ey, 3, 1.0, RHO1);
+        dem_add_bond(s, (size_t)(2 * c + 1), p0, 0);
+    }
+    return s;
+}
+
+static void random_velocities(dem_system *s, double amp, uint64_t seed)
+{
+    uint64_t st = seed;
+    for (size_t b = 0; b < s->n_bodies; b++) {
+        s->vx[b] = amp * urand(&st);
+        s->vy[b] = amp * urand(&st);
+        s->omega[b] = amp * urand(&st);
+    }
+}
+
+START_TEST(case4_energy_network)
+{
+    dem_system *s = network(1.0, 0.5, 0.0, 0.0);
+    random_velocities(s, 1e-4, 7);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    /* the fastest mode has omega <= sqrt 2 / dt_est (the estimate is
+     * about sqrt 2 below the limit 2 / omega): h = 0.1 dt_est gives
+     * omega h <= 0.14, and 1000 of its periods take 45000 steps */
+    double h = 0.1 * dem_critical_step(s).dt;
+    const long steps = 45000;
+    double E0 = dem_kinetic_energy(s) + dem_potential_energy(s), emin = E0, emax = E0;
+    double S0 = shadow_energy(s, h), Smax = 0.0;
+    for (long n = 0; n < steps; n++) {
+        dem_step(s, h, NULL);
+        double E = dem_kinetic_energy(s) + dem_potential_energy(s);
+        emin = fmin(emin, E);
+        emax = fmax(emax, E);
+        Smax = fmax(Smax, fabs(shadow_energy(s, h) / S0 - 1.0));
+    }
+    /* on-step swing of order (omega h)^2/4 <= 5e-3 */
+    ck_assert_msg((emax - emin) / E0 < 1e-2, "swing %.3g", (emax - emin) / E0);
+    /* The network is linear up to contact rotations of ~1e-4 rad (the
+     * incremental shear spring and the turning normals are non-linear at
+     * that order): the shadow energy holds to ~1e-4 relative, far below
+     * the swing; a non-symplectic rotation update drifts through it. */
+    ck_assert_msg(Smax < 1e-4 * 0.1 + 1e-6, "shadow energy drifts by %.3g (swing %.3g)", Smax, (emax - emin) / E0);
+    dem_free(s);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- */
+/* Case 5: chain waves and lattice moduli                              */
+/* ---------------------------------------------------------------- */
+
+START_TEST(case5_chain_dispersion)
+{
+    /* fixed-fixed chain: N free unit discs between two fixed anchors,
+     * spacing a = 2, k = 1: mode j has q = j pi / ((N + 1) a) and
+     * omega = 2 sqrt(k/m) sin(q a / 2) (group velocity a sqrt(k/m)
+     * cos(q a / 2)); its Verlet period follows vv_period. */
+    const int N = 20;
+    const double a = 2.0, h = 0.05;
+    int modes[] = {1, 5, 12, 20};
+    for (int mi = 0; mi < 4; mi++) {
+        int j = modes[mi];
+        dem_system *s = chain(N + 2, 1.0, 0.0);
+        dem_fix(s, 0, DEM_FIX_ALL);
+        dem_fix(s, (size_t)N + 1, DEM_FIX_ALL);
+        for (int n = 1; n <= N; n++)
+            s->x[n] += 1e-6 * sin(j * n * M_PI / (N + 1));
+        for (int n = 0; n < N + 2; n++)
+            s->px[n] = s->x[n];
+        ck_assert_int_eq(dem_finalize(s), 0);
+        double q = j * M_PI / ((N + 1) * a), w = 2.0 * sin(0.5 * q * a);
+        long steps = (long)(200.0 * 2.0 * M_PI / w / h);
+        int probe = (j == 12) ? 4 : 1;
+        crossings c = {0};
+        for (long n = 0; n < steps; n++) {
+            dem_step(s, h, NULL);
+            cross_feed(&c, s->time, s->x[probe] - a * probe);
+        }
+        double T = cross_period(&c);
+        /* 200 periods, omega h <= 0.1: crossing error / 200 periods < 1e-6 */
+        ck_assert_msg(fabs(T / vv_period(w, h) - 1.0) < 1e-5, "mode %d: %.9f vs %.9f", j, T, vv_period(w, h));
+        if (j == 1) {
+            /* the long wave travels at a sqrt(k/m): omega/q within
+             * 1 - (qa)^2/24 = 0.9991 of it */
+            double cph = (2.0 * M_PI / T) / q;
+            ck_assert_msg(fabs(cph / (a * 1.0) - 1.0) < 2e-3, "wave speed %.5f, a sqrt(k/m) = %.5f", cph, a);
+        }
+        dem_free(s);
+    }
+}
+END_TEST
+
+/* Stress of a 7-disc hexagon (12 bonds, 4 of each orientation) strained
+ * affinely by prescribed velocities: sigma = -W / (12 A_bond), A_bond =
+ * (sqrt 3 / 6) a^2 the area per bond of the triangular lattice. */
+static void hexagon_stress(double kn, double ks, const double L[4], double eps, double sig[4])
+{
+    dem_system *s = dem_create();
+    dem_bond_props p = props(kn, ks, 0.0, 0.0);
+    dem_add_props(s, &p);
+    add_hexagon(s);
+    const int steps = 100;
+    const double h = 1.0, rate = eps / (steps * h);
+    for (size_t b = 0; b < s->n_bodies; b++) {
+        dem_fix(s, b, DEM_FIX_ALL);
+        s->vx[b] = rate * (L[0] * s->x[b] + L[1] * s->y[b]);
+        s->vy[b] = rate * (L[2] * s->x[b] + L[3] * s->y[b]);
+    }
+    ck_assert_int_eq(dem_finalize(s), 0);
+    for (int n = 0; n < steps; n++)
+        dem_step(s, h, NULL);
+    double W[4];
+    dem_bond_virial(s, W);
+    double A = 12.0 * (sqrt(3.0) / 6.0) * 4.0;
+    for (int k = 0; k < 4; k++)
+        sig[k] = -W[k] / A;
+    dem_free(s);
+}
+
+START_TEST(case5_lattice_moduli)
+{
+    const double kn = 1.0, ks = 0.3, eps = 1e-6;
+    double lam = sqrt(3.0) / 4.0 * (kn - ks), mu = sqrt(3.0) / 4.0 * (kn + ks), sig[4];
+    /* geometric non-linearity is O(eps) = 1e-6 relative: allow 1e-5 */
+    double uni[4] = {1, 0, 0, 0};
+    hexagon_stress(kn, ks, uni, eps, sig);
+    ck_assert_msg(fabs(sig[0] / (eps * (lam + 2 * mu)) - 1.0) < 1e-5, "sxx %.9g, (l+2m) e %.9g", sig[0],
+                  eps * (lam + 2 * mu));
+    ck_assert_msg(fabs(sig[3] / (eps * lam) - 1.0) < 1e-5, "syy %.9g, l e %.9g", sig[3], eps * lam);
+    ck_assert(fabs(sig[1]) < 1e-5 * eps * mu && fabs(sig[2]) < 1e-5 * eps * mu);
+    double shear[4] = {0, 1, 1, 0}; /* eps_xy = eps */
+    hexagon_stress(kn, ks, shear, eps, sig);
+    ck_assert_msg(fabs(sig[1] / (2 * mu * eps) - 1.0) < 1e-5, "sxy %.9g, 2 mu e %.9g", sig[1], 2 * mu * eps);
+    ck_assert_msg(fabs(sig[2] / (2 * mu * eps) - 1.0) < 1e-5, "syx %.9g", sig[2]);
+    ck_assert(fabs(sig[0]) < 1e-5 * eps * mu && fabs(sig[3]) < 1e-5 * eps * mu);
+    /* ks = 0: lambda = mu = sqrt(3) kn / 4 (central springs) */
+    hexagon_stress(kn, 0.0, uni, eps, sig);
+    ck_assert(fabs(sig[3] / sig[0] - 1.0 / 3.0) < 1e-5);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- */
+/* Case 6 and the clump geometry                                      */
+/* ---------------------------------------------------------------- */
+
+/* The union's moments by a midpoint rule in y of the cross-section
+ * [-h(y), h(y)], h = max over ALL discs (not the nearest-centre slicing
+ * of the kernel): independent of its bookkeeping. Error ~ M^-1.5 at the
+ * sqrt ends: ~1e-9 for M = 2e6. */
+static void union_by_quadrature(unsigned n, const double *u, double r, double *A, double *c, double *J)
+{
+    const long M = 2000000;
+    double y0 = u[0] - r, y1 = u[n - 1] + r, dy = (y1 - y0) / M, a = 0, m1 = 0, jx = 0, jy = 0;
+    for (long k = 0; k < M; k++) {
+        double y = y0 + (k + 0.5) * dy, hh = 0.0;
+        for (unsigned i = 0; i < n; i++) {
+            double q = r * r - (y - u[i]) * (y - u[i]);
+            if (q > hh * hh)
+                hh = sqrt(q);
+        }
+        a += 2 * hh * dy;
+        m1 += 2 * hh * y * dy;
+        jy += 2 * hh * y * y * dy;
+        jx += (2.0 / 3.0) * hh * hh * hh * dy;
+    }
+    *A = a;
+    *c = m1 / a;
+    *J = jx + jy - a * (*c) * (*c);
+}
+
+START_TEST(case6_clump_mass_union)
+{
+    /* three unit discs, spacing 1: union = 3 pi - 2 lens(1, 1) = 6.968 */
+    double lens = 2.0 * acos(0.5) - 0.5 * sqrt(3.0), A3 = 3 * M_PI - 2 * lens;
+    ck_assert_double_eq_tol(dem_lens_area(1.0, 1.0), lens, 1e-15);
+    ck_assert_double_eq_tol(dem_union_area_line(3, 1.0, 1.0), A3, 1e-14);
+    dem_system *s = dem_create();
+    long b = dem_add_line_clump(s, -1.0, 0.0, 1.0, 0.0, 3, 1.0, 2.5);
+    ck_assert_int_eq(b, 0);
+    ck_assert_double_eq_tol(s->mass[0], 2.5 * A3, 1e-13);
+    double below = 1.0 - s->mass[0] / (2.5 * 3 * M_PI);
+    /* 26.1 % below the sum of the discs (the sum is 35 % above the union) */
+    ck_assert_msg(fabs(below - 0.2607) < 5e-4, "union %.4f below the discs' sum", below);
+    dem_free(s);
+
+    /* exact moments against quadrature: the example, a cell (9 discs r = 8
+     * spacing 10.5), discs closer than r (second neighbours overlap too),
+     * discs apart (s > 2r) and uneven centres; 1e-7 relative covers the
+     * quadrature's ~1e-9 */
+    double ex1[] = {-1, 0, 1}, ex3[] = {-1, -0.5, 0, 0.5, 1}, ex4[] = {0, 2.5, 5}, ex5[] = {0, 0.7, 2.9, 3.1};
+    double cell[9];
+    for (int k = 0; k < 9; k++)
+        cell[k] = (k - 4) * 10.5;
+    struct {
+        unsigned n;
+        const double *u;
+        double r;
+    } cases[] = {{3, ex1, 1.0}, {9, cell, 8.0}, {5, ex3, 1.0}, {3, ex4, 1.0}, {4, ex5, 1.0}};
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        double A, c, J, Aq, cq, Jq;
+        dem_union_line_moments(cases[k].n, cases[k].u, cases[k].r, &A, &c, &J);
+        union_by_quadrature(cases[k].n, cases[k].u, cases[k].r, &Aq, &cq, &Jq);
+        ck_assert_msg(fabs(A / Aq - 1) < 1e-7, "case %zu area %.10g vs %.10g", k, A, Aq);
+        ck_assert_msg(fabs(c - cq) < 1e-7 * cases[k].r, "case %zu centroid %.10g vs %.10g", k, c, cq);
+        ck_assert_msg(fabs(J / Jq - 1) < 1e-7, "case %zu polar %.10g vs %.10g", k, J, Jq);
+    }
+    /* equal spacing: the moments' area is the closed form */
+    double A;
+    dem_union_line_moments(9, cell, 8.0, &A, NULL, NULL);
+    ck_assert_double_eq_tol(A, dem_union_area_line(9, 8.0, 10.5), 1e-9);
+    double A5;
+    dem_union_line_moments(5, ex3, 1.0, &A5, NULL, NULL);
+    ck_assert_double_eq_tol(A5, dem_union_area_line(5, 1.0, 0.5), 1e-12);
+}
+END_TEST
+
+START_TEST(radius_for_constant_area)
+{
+    /* a cell: 9 discs r = 8 spanning 100 um; keep its area as L changes */
+    const double A0 = dem_union_area_line(9, 8.0, 10.5);
+    double r, prev = INFINITY;
+    ck_assert_int_eq(dem_radius_for_area(9, 100.0, A0, &r), CARDEM_OK);
+    ck_assert_double_eq_tol(r, 8.0, 1e-12);
+    for (double L = 60.0; L <= 125.0; L += 5.0) {
+        ck_assert_int_eq(dem_radius_for_area(9, L, A0, &r), CARDEM_OK);
+        double s = (L - 2 * r) / 8.0;
+        /* Newton to round-off: the area is kept to 1e-13 relative */
+        ck_assert_msg(fabs(dem_union_area_line(9, r, s) / A0 - 1.0) < 1e-13, "L %g: r %.12g", L, r);
+        ck_assert(r < prev); /* shorter cell, fatter discs */
+        prev = r;
+    }
+    /* the discs separate (s = 2r) at L = 18 r, 9 pi r^2 = A0: L = 128.5 */
+    ck_assert_int_eq(dem_radius_for_area(9, 128.0, A0, &r), CARDEM_OK);
+    ck_assert_int_eq(dem_radius_for_area(9, 129.0, A0, &r), CARDEM_EINVAL);
+    /* bad input: no radius gives this area, or the discs fall apart */
+    ck_assert_int_eq(dem_radius_for_area(9, 100.0, 0.25 * M_PI * 1e4, &r), CARDEM_EINVAL);
+    ck_assert_int_eq(dem_radius_for_area(1, 100.0, A0, &r), CARDEM_EINVAL);
+    ck_assert_int_eq(dem_radius_for_area(9, -1.0, A0, &r), CARDEM_EINVAL);
+    ck_assert_int_eq(dem_radius_for_area(9, 2000.0, A0, &r), CARDEM_EINVAL);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- */
+/* Breaking, conservation, split independence, tissue                  */
+/* ---------------------------------------------------------------- */
+
+START_TEST(bond_breaks_at_strength)
+{
+    /* disc 1 pulled away at v = 0.01 per unit time; kn = 2, tensile
+     * strength 0.1: the spring force 2 (0.01 t) passes 0.1 at t = 5, i.e.
+     * in step 51 of h = 0.1 (positions after step n: 0.01 n h). */
+    dem_bond_props p = props(2.0, 1.0, 0.0, 0.0);
+    p.tensile_strength = 0.1;
+    dem_system *s = two_discs(p);
+    dem_fix(s, 1, DEM_FIX_ALL);
+    dem_fix(s, 0, DEM_FIX_ALL);
+    s->vx[1] = 0.01;
+    ck_assert_int_eq(dem_finalize(s), 0);
+    uint32_t out[4];
+    int broke_at = -1;
+    for (int n = 1; n <= 100; n++) {
+        size_t k = dem_step(s, 0.1, NULL);
+        if (k) {
+            ck_assert_int_eq(broke_at, -1);
+            broke_at = n;
+            ck_assert_double_eq(s->bfx[0], 0.0);
+            ck_assert_uint_eq(dem_take_broken(s, out, 4), 1);
+            ck_assert_uint_eq(out[0], 0);
+            ck_assert_uint_eq(dem_take_broken(s, out, 4), 0); /* reported once */
+        } else if (broke_at < 0) {
+            ck_assert(-s->bfn[0] <= 0.1);
+        }
+    }
+    ck_assert_int_eq(broke_at, 51);
+    ck_assert_double_eq(dem_potential_energy(s), 0.0);
+    ck_assert_uint_eq(s->n_broken, 1);
+    dem_free(s);
+
+    /* shear: disc 1 slides in y; ks = 1, shear strength 0.05 -> u_s 0.05 */
+    p = props(2.0, 1.0, 0.0, 0.0);
+    p.shear_strength = 0.05;
+    s = two_discs(p);
+    dem_fix(s, 0, DEM_FIX_ALL);
+    dem_fix(s, 1, DEM_FIX_ALL);
+    s->vy[1] = 0.01;
+    ck_assert_int_eq(dem_finalize(s), 0);
+    broke_at = -1;
+    for (int n = 1; n <= 100 && broke_at < 0; n++)
+        if (dem_step(s, 0.1, NULL))
+            broke_at = n;
+    /* u_s = 0.001 n (to O(rotation of the contact) ~ 1e-6 at 5 %): 51 */
+    ck_assert_int_eq(broke_at, 51);
+    dem_free(s);
+}
+END_TEST
+
+START_TEST(momentum_conserved)
+{
+    /* internal forces act at one contact point, equal and opposite: linear
+     * and angular momentum are conserved by the kicks and the drifts
+     * exactly, so to round-off (1e-12 of the scale), damped or not. */
+    dem_system *s = network(1.0, 0.7, 0.3, 0.3);
+    random_velocities(s, 1e-2, 3);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    double P0[3] = {0}, P[3];
+    for (size_t b = 0; b < s->n_bodies; b++) {
+        P0[0] += s->mass[b] * s->vx[b];
+        P0[1] += s->mass[b] * s->vy[b];
+        P0[2] += s->mass[b] * (s->x[b] * s->vy[b] - s->y[b] * s->vx[b]) + s->inertia[b] * s->omega[b];
+    }
+    double E0 = dem_kinetic_energy(s);
+    double h = 0.2 * dem_critical_step(s).dt;
+    for (int n = 0; n < 20000; n++)
+        dem_step(s, h, NULL);
+    memset(P, 0, sizeof P);
+    for (size_t b = 0; b < s->n_bodies; b++) {
+        P[0] += s->mass[b] * s->vx[b];
+        P[1] += s->mass[b] * s->vy[b];
+        P[2] += s->mass[b] * (s->x[b] * s->vy[b] - s->y[b] * s->vx[b]) + s->inertia[b] * s->omega[b];
+    }
+    for (int k = 0; k < 3; k++)
+        ck_assert_msg(fabs(P[k] - P0[k]) < 1e-12, "momentum %d: %.3g -> %.3g", k, P0[k], P[k]);
+    /* and the dashpots took energy out (relative motion damped) */
+    ck_assert(dem_kinetic_energy(s) + dem_potential_energy(s) < 0.9 * E0);
+    dem_free(s);
+}
+END_TEST
+
+/* A parallel-for that cuts [0, n) into uneven chunks run in reverse. */
+static int reverse_chunks(void *ctx, size_t n, dem_range_fn fn, void *arg)
+{
+    size_t chunk = *(size_t *)ctx;
+    size_t nchunks = (n + chunk - 1) / chunk;
+    for (size_t c = nchunks; c-- > 0;) {
+        size_t b = c * chunk, e = b + chunk < n ? b + chunk : n;
+        fn(arg, b, e);
+    }
+    return 0;
+}
+
+static int omp_for(void *ctx, size_t n, dem_range_fn fn, void *arg)
+{
+    (void)ctx;
+#pragma omp parallel num_threads(2)
+    {
+        size_t t = (size_t)omp_get_thread_num(), T = (size_t)omp_get_num_threads();
+        size_t b = n * t / T, e = n * (t + 1) / T;
+        if (b < e)
+            fn(arg, b, e);
+    }
+    return 0;
+}
+
+static cdm_tissue *small_tissue(size_t nx, size_t ny)
+{
+    cdm_tissue_spec sp = {.layout = CDM_LAYOUT_FIBRES,
+                          .cells_x = nx,
+                          .cells_y = ny,
+                          .n_cells = nx * ny,
+                          .cell_length_um = 100.0,
+                          .cell_width_um = 16.0,
+                          .seed = 5,
+                          .particles_per_cell = 9,
+                          .bond_gap_r = 0.25};
+    cdm_tissue *t = NULL;
+    cdm_err err = {0};
+    ck_assert_msg(cdm_tissue_build(&sp, &t, &err) == 0, "%s", err.msg);
+    return t;
+}
+
+static dem_system *tissue_system(const cardem_tissue *v, dem_rest_rule rest)
+{
+    /* cell units: um, ms, ng; kn 100 pN/um, ks 50, damping 0.2 */
+    dem_bond_props p = {.kn = 100.0, .ks = 50.0, .beta_n = 0.2, .beta_s = 0.2};
+    dem_system *s = NULL;
+    ck_assert_int_eq(dem_from_tissue(v, 1.06e-3 * 16.0, &p, rest, &s), CARDEM_OK);
+    return s;
+}
+
+static void run_tissue(dem_system *s, const dem_par *par, int steps)
+{
+    random_velocities(s, 1e-2, 11);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    double h = 0.3 * dem_critical_step(s).dt;
+    for (int n = 0; n < steps; n++)
+        dem_step(s, h, par);
+}
+
+START_TEST(split_independent)
+{
+    cdm_tissue *t = small_tissue(6, 5);
+    const cardem_tissue *v = cdm_tissue_view(t);
+    dem_system *ref = tissue_system(v, DEM_REST_AT_SETUP);
+    run_tissue(ref, NULL, 300);
+    size_t chunks[] = {1, 7, 13};
+    for (int c = 0; c < 4; c++) {
+        dem_system *s = tissue_system(v, DEM_REST_AT_SETUP);
+        dem_par par = {.fn = c < 3 ? reverse_chunks : omp_for, .ctx = c < 3 ? &chunks[c] : NULL};
+        run_tissue(s, &par, 300);
+        ck_assert(memcmp(s->x, ref->x, s->n_bodies * sizeof(double)) == 0);
+        ck_assert(memcmp(s->vy, ref->vy, s->n_bodies * sizeof(double)) == 0);
+        ck_assert(memcmp(s->omega, ref->omega, s->n_bodies * sizeof(double)) == 0);
+        ck_assert(memcmp(s->us, ref->us, s->n_bonds * sizeof(double)) == 0);
+        dem_free(s);
+    }
+    dem_free(ref);
+    cdm_tissue_free(t);
+}
+END_TEST
+
+START_TEST(from_tissue)
+{
+    cdm_tissue *t = small_tissue(4, 3);
+    const cardem_tissue *v = cdm_tissue_view(t);
+    dem_system *s = tissue_system(v, DEM_REST_AT_SETUP);
+    ck_assert_uint_eq(s->n_bodies, v->n_cells);
+    ck_assert_uint_eq(s->n_particles, 9 * v->n_cells);
+    ck_assert_uint_eq(s->n_bonds, v->n_bonds);
+    double rho = 1.06e-3 * 16.0, A = dem_union_area_line(9, 8.0, 10.5);
+    for (size_t c = 0; c < v->n_cells; c++) {
+        ck_assert_double_eq_tol(s->mass[c], rho * A, 1e-12);
+        ck_assert_double_eq_tol(s->x[c], v->x_um[c], 1e-12);
+        ck_assert_double_eq_tol(s->y[c], v->y_um[c], 1e-12);
+        for (unsigned p = 0; p < 9; p++) {
+            double px, py;
+            cdm_tissue_particle(v, c, p, &px, &py);
+            ck_assert_double_eq_tol(s->px[9 * c + p], px, 1e-12);
+            ck_assert_double_eq_tol(s->py[9 * c + p], py, 1e-12);
+        }
+    }
+    ck_assert_int_eq(dem_finalize(s), 0);
+    /* rest gaps at setup: the layout is stress-free */
+    for (size_t b = 0; b < s->n_bodies; b++)
+        ck_assert(s->fx[b] == 0.0 && s->fy[b] == 0.0 && s->torque[b] == 0.0);
+    dem_dt_estimate e = dem_critical_step(s);
+    ck_assert(isfinite(e.dt) && e.dt > 0.0);
+    dem_free(s);
+    /* touching rest gaps pull gapped particles together */
+    s = tissue_system(v, DEM_REST_TOUCHING);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    double Fmax = 0.0;
+    for (size_t b = 0; b < s->n_bodies; b++)
+        Fmax = fmax(Fmax, hypot(s->fx[b], s->fy[b]));
+    ck_assert(Fmax > 1.0);
+    dem_free(s);
+    /* a tissue without clumps is refused */
+    cardem_tissue none = *v;
+    none.particles_per_cell = 0;
+    dem_bond_props p = {.kn = 1.0};
+    ck_assert_int_eq(dem_from_tissue(&none, 1.0, &p, DEM_REST_AT_SETUP, &s), CARDEM_EINVAL);
+    ck_assert_ptr_null(s);
+    cdm_tissue_free(t);
+}
+END_TEST
+
+START_TEST(bad_input)
+{
+    dem_system *s = dem_create();
+    dem_bond_props p = props(-1.0, 0.0, 0.0, 0.0);
+    ck_assert_int_eq(dem_add_props(s, &p), -1);
+    p = props(NAN, 0.0, 0.0, 0.0);
+    ck_assert_int_eq(dem_add_props(s, &p), -1);
+    p = props(1.0, 0.0, 0.0, 0.0);
+    ck_assert_int_eq(dem_add_props(s, &p), 0);
+    ck_assert_int_eq(dem_add_disc(s, 0, 0, 0.0, 1.0), -1);  /* zero radius */
+    ck_assert_int_eq(dem_add_disc(s, 0, 0, 1.0, -1.0), -1); /* negative mass */
+    ck_assert_int_eq(dem_add_line_clump(s, 0, 0, 2, 0, 3, 1.0, 1.0), 0);
+    ck_assert_int_eq(dem_add_bond(s, 0, 1, 0), -1); /* same body */
+    ck_assert_int_eq(dem_add_disc(s, 5, 0, 1.0, 1.0), 1);
+    ck_assert_int_eq(dem_add_bond(s, 2, 3, 1), -1); /* no such type */
+    ck_assert_int_eq(dem_add_bond(s, 2, 9, 0), -1); /* no such particle */
+    ck_assert_int_eq(dem_add_bond(s, 2, 3, 0), 0);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    ck_assert_int_eq(dem_finalize(s), CARDEM_EINVAL);
+    ck_assert_int_eq(dem_add_disc(s, 9, 0, 1.0, 1.0), -1); /* after finalize */
+    dem_free(s);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *su = suite_create("dem_kernel");
+    TCase *tc = tcase_create("dem");
+    tcase_set_timeout(tc, 120);
+    tcase_add_test(tc, case1_two_body_period);
+    tcase_add_test(tc, case1_damped_envelope_restitution);
+    tcase_add_test(tc, case2_shear_free_and_locked);
+    tcase_add_test(tc, case3_critical_step);
+    tcase_add_test(tc, case4_energy_two_body);
+    tcase_add_test(tc, case4_energy_network);
+    tcase_add_test(tc, case5_chain_dispersion);
+    tcase_add_test(tc, case5_lattice_moduli);
+    tcase_add_test(tc, case6_clump_mass_union);
+    tcase_add_test(tc, radius_for_constant_area);
+    tcase_add_test(tc, bond_breaks_at_strength);
+    tcase_add_test(tc, momentum_conserved);
+    tcase_add_test(tc, split_independent);
+    tcase_add_test(tc, from_tissue);
+    tcase_add_test(tc, bad_input);
+    suite_add_tcase(su, tc);
+    SRunner *sr = srunner_create(su);
+    srunner_run_all(sr, CK_NORMAL);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
