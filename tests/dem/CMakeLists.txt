@@ -3,3 +3,12 @@
 # split independence; built from core/tissue.c's layout.
 cardem_add_check_test(test_dem_kernel SOURCES test_dem_kernel.c LIBS cardem_dem_kernel cardem_core OpenMP::OpenMP_C TIMEOUT 120)
 target_include_directories(test_dem_kernel PRIVATE ${PROJECT_SOURCE_DIR}/core)
+
+# The kernel side of the LAMMPS comparison (bench/dem_vs_lammps.sh); the
+# test skips (77) when LAMMPS's lmp is not installed.
+add_executable(dem_vs_lammps ${PROJECT_SOURCE_DIR}/bench/dem_vs_lammps.c)
+target_link_libraries(dem_vs_lammps PRIVATE cardem_dem_kernel)
+set_target_properties(dem_vs_lammps PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+add_test(NAME dem_vs_lammps COMMAND bash ${PROJECT_SOURCE_DIR}/bench/dem_vs_lammps.sh
+  --kernel $<TARGET_FILE:dem_vs_lammps> --nx 16 --ny 14 --steps 2000 --dump-every 100)
+set_tests_properties(dem_vs_lammps PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 ENVIRONMENT "${CARDEM_TEST_ENV}")
