@@ -14,6 +14,14 @@
 #include "dem_kernel.h"
 #include "tissue.h"
 
+/* DEM_REPORT=1 prints the measured numbers (docs/models/dem.md's table). */
+static void report(const char *what, double measured, double expected)
+{
+    if (getenv("DEM_REPORT"))
+        printf("%-44s measured %.10g expected %.10g rel %.2e\n", what, measured, expected,
+               expected != 0.0 ? measured / expected - 1.0 : measured);
+}
+
 /* Density giving a unit disc of radius 1 the mass 1 (I = 1/2). */
 static const double RHO1 = 1.0 / M_PI;
 
@@ -99,6 +107,8 @@ START_TEST(case1_two_body_period)
     /* Linear interpolation puts a crossing of a sine sampled every
      * omega h = 0.707 rad within (omega h)^3/24 = 0.015 rad; over 999
      * periods the period is then within 0.03 / (2 pi 999) = 5e-6. */
+    report("1 two-body period (omega h 0.707) vs Verlet", Tm, T);
+    report("1 two-body period vs continuum 2 pi", Tm, 2.0 * M_PI);
     ck_assert_msg(fabs(Tm / T - 1.0) < 1e-5, "period %.9f, Verlet %.9f", Tm, T);
     /* ...and it is not the continuum period 2 pi (2.2 % away). */
     ck_assert_msg(fabs(Tm / (2.0 * M_PI) - 1.0) > 0.02, "period %.9f", Tm);
@@ -150,6 +160,10 @@ START_TEST(case1_damped_envelope_restitution)
     double decay = log(peaks[0] / peaks[1]) / Tm, decay2 = log(peaks[1] / peaks[2]) / Tm;
     /* against the discrete solution: interpolation errors only (crossings
      * (omega h)^3/24 = 4e-8 rad; parabolic peaks ~(omega h)^4): 1e-5 */
+    report("1 damped decay rate vs beta omega", decay, beta);
+    report("1 damped decay rate vs discrete", decay, rate_disc);
+    report("1 damped period vs continuum", Tm, Td);
+    report("1 restitution vs exp(-pi b/sqrt(1-b^2))", vcross[1] / vcross[0], e);
     ck_assert_msg(fabs(Tm / Tdisc - 1.0) < 1e-5, "damped period %.8f, discrete %.8f", Tm, Tdisc);
     ck_assert_msg(fabs(decay / rate_disc - 1.0) < 1e-5, "decay %.8f, discrete %.8f", decay, rate_disc);
     ck_assert_msg(fabs(decay2 / rate_disc - 1.0) < 1e-5, "decay %.8f, discrete %.8f", decay2, rate_disc);
@@ -207,6 +221,8 @@ START_TEST(case2_shear_free_and_locked)
     /* crossing interpolation at omega h <= 0.1: (0.1)^3/24 rad per
      * crossing over >= 300 periods: < 1e-7; allow 1e-6. A wrong lever arm
      * or a missing omega x r would move omega^2 by tens of %. */
+    report("2 shear free, omega^2 = 6 ks/m", pow(2.0 * sin(0.5 * h * 2 * M_PI / Tf) / h, 2), 6 * ks);
+    report("2 shear locked, omega^2 = 2 ks/m", pow(2.0 * sin(0.5 * h * 2 * M_PI / Tl) / h, 2), 2 * ks);
     ck_assert_msg(fabs(Tf / vv_period(wf, h) - 1.0) < 1e-6, "free: %.9f vs %.9f", Tf, vv_period(wf, h));
     ck_assert_msg(fabs(Tl / vv_period(wl, h) - 1.0) < 1e-6, "locked: %.9f vs %.9f", Tl, vv_period(wl, h));
 }
@@ -286,14 +302,17 @@ START_TEST(case3_critical_step)
      * 1e6 / 1e-6 = 1e12 is reached for delta >~ 2e-5: the threshold is
      * found to 1e-4. */
     double hm = measured_limit(N, 0.0, 0.9 * hc, 1.1 * hc, 6000);
+    report("3 chain N=10 blow-up step", hm, hc);
     ck_assert_msg(fabs(hm / hc - 1.0) < 1e-4, "chain: measured %.6f, theory %.6f", hm, hc);
     /* two bodies: h_c = 2 / omega, omega = sqrt(k / m_c) = sqrt 2 */
     double h2 = measured_limit(2, 0.0, 1.0, 2.0, 6000);
+    report("3 two-body blow-up step 2/omega", h2, sqrt(2.0));
     ck_assert_msg(fabs(h2 / sqrt(2.0) - 1.0) < 1e-4, "two bodies: measured %.6f, theory %.6f", h2, sqrt(2.0));
     /* damped (beta = 0.5): (2/omega)(sqrt(1 + beta^2) - beta). Here a real
      * eigenvalue crosses -1, so |lambda| - 1 grows only linearly in delta
      * (~0.7 delta): 1e5 steps resolve delta ~ 4e-4 ... allow 1e-3. */
     double hd = measured_limit(2, 0.5, 0.5, 1.5, 100000), hdt = sqrt(2.0) * (sqrt(1.25) - 0.5);
+    report("3 two-body damped b=0.5 blow-up step", hd, hdt);
     ck_assert_msg(fabs(hd / hdt - 1.0) < 1e-3, "damped: measured %.6f, theory %.6f", hd, hdt);
     /* The PFC estimate: interior body sqrt(m / 2k), below the measured
      * limit (safe) by the factor sqrt 2 cos(pi/2N) for the chain. */
@@ -350,6 +369,8 @@ START_TEST(case4_energy_two_body)
      * extremes are sampled within a phase of ~1e-3 over 1000
      * incommensurate periods (relative error ~1e-6); allow 1e-4. */
     double q = 0.25 * h * h, swing = (emax - emin) / emin;
+    report("4 energy swing (omega h 0.2)", swing, q / (1 - q));
+    report("4 shadow energy drift, 1000 periods", Smax, 0.0);
     ck_assert_msg(fabs(swing / (q / (1.0 - q)) - 1.0) < 1e-4, "swing %.8g, expected %.8g", swing, q / (1 - q));
     /* No drift: the shadow energy stays put to round-off. Positions of
      * size 2 carry a stretch of 0.1, so each step rounds it by ~2e-16 x
@@ -424,12 +445,16 @@ START_TEST(case4_energy_network)
         Smax = fmax(Smax, fabs(shadow_energy(s, h) / S0 - 1.0));
     }
     /* on-step swing of order (omega h)^2/4 <= 5e-3 */
+    report("4 network swing", (emax - emin) / E0, 0.0);
+    report("4 network shadow drift (45000 steps)", Smax, 0.0);
     ck_assert_msg((emax - emin) / E0 < 1e-2, "swing %.3g", (emax - emin) / E0);
-    /* The network is linear up to contact rotations of ~1e-4 rad (the
-     * incremental shear spring and the turning normals are non-linear at
-     * that order): the shadow energy holds to ~1e-4 relative, far below
-     * the swing; a non-symplectic rotation update drifts through it. */
-    ck_assert_msg(Smax < 1e-4 * 0.1 + 1e-6, "shadow energy drifts by %.3g (swing %.3g)", Smax, (emax - emin) / E0);
+    /* The shadow energy is exact only for a linear system; this one is
+     * linear up to contact rotations of ~1e-4 rad (turning normals, the
+     * incremental shear spring), so it wanders at that order (measured
+     * 6.5e-7 of E). Allow 1.1e-5: 40 times below the on-step swing
+     * (4.2e-4), which an RK4 rotation update (dissipating ~(omega h)^6/144
+     * a step, ~4e-8 x 45000 = 2e-3 here) would cross. */
+    ck_assert_msg(Smax < 1.1e-5, "shadow energy drifts by %.3g (swing %.3g)", Smax, (emax - emin) / E0);
     dem_free(s);
 }
 END_TEST
@@ -467,11 +492,13 @@ START_TEST(case5_chain_dispersion)
         }
         double T = cross_period(&c);
         /* 200 periods, omega h <= 0.1: crossing error / 200 periods < 1e-6 */
+        report("5 chain mode period", T, vv_period(w, h));
         ck_assert_msg(fabs(T / vv_period(w, h) - 1.0) < 1e-5, "mode %d: %.9f vs %.9f", j, T, vv_period(w, h));
         if (j == 1) {
             /* the long wave travels at a sqrt(k/m): omega/q within
              * 1 - (qa)^2/24 = 0.9991 of it */
             double cph = (2.0 * M_PI / T) / q;
+            report("5 long-wave speed vs a sqrt(k/m)", cph, a);
             ck_assert_msg(fabs(cph / (a * 1.0) - 1.0) < 2e-3, "wave speed %.5f, a sqrt(k/m) = %.5f", cph, a);
         }
         dem_free(s);
@@ -513,12 +540,15 @@ START_TEST(case5_lattice_moduli)
     /* geometric non-linearity is O(eps) = 1e-6 relative: allow 1e-5 */
     double uni[4] = {1, 0, 0, 0};
     hexagon_stress(kn, ks, uni, eps, sig);
+    report("5 lattice lambda + 2 mu", sig[0] / eps, lam + 2 * mu);
+    report("5 lattice lambda", sig[3] / eps, lam);
     ck_assert_msg(fabs(sig[0] / (eps * (lam + 2 * mu)) - 1.0) < 1e-5, "sxx %.9g, (l+2m) e %.9g", sig[0],
                   eps * (lam + 2 * mu));
     ck_assert_msg(fabs(sig[3] / (eps * lam) - 1.0) < 1e-5, "syy %.9g, l e %.9g", sig[3], eps * lam);
     ck_assert(fabs(sig[1]) < 1e-5 * eps * mu && fabs(sig[2]) < 1e-5 * eps * mu);
     double shear[4] = {0, 1, 1, 0}; /* eps_xy = eps */
     hexagon_stress(kn, ks, shear, eps, sig);
+    report("5 lattice mu", sig[1] / (2 * eps), mu);
     ck_assert_msg(fabs(sig[1] / (2 * mu * eps) - 1.0) < 1e-5, "sxy %.9g, 2 mu e %.9g", sig[1], 2 * mu * eps);
     ck_assert_msg(fabs(sig[2] / (2 * mu * eps) - 1.0) < 1e-5, "syx %.9g", sig[2]);
     ck_assert(fabs(sig[0]) < 1e-5 * eps * mu && fabs(sig[3]) < 1e-5 * eps * mu);
@@ -569,6 +599,7 @@ START_TEST(case6_clump_mass_union)
     ck_assert_double_eq_tol(s->mass[0], 2.5 * A3, 1e-13);
     double below = 1.0 - s->mass[0] / (2.5 * 3 * M_PI);
     /* 26.1 % below the sum of the discs (the sum is 35 % above the union) */
+    report("6 clump mass / sum of discs", s->mass[0] / (2.5 * 3 * M_PI), A3 / (3 * M_PI));
     ck_assert_msg(fabs(below - 0.2607) < 5e-4, "union %.4f below the discs' sum", below);
     dem_free(s);
 
