@@ -6,3 +6,5 @@ cardem_add_module(static_grid SOURCES static_grid.c)
 add_library(cardem_dem_kernel STATIC dem_kernel.c)
 target_include_directories(cardem_dem_kernel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(cardem_dem_kernel PUBLIC m)
+# The mechanics-stage module built on the kernel (docs/models/dem.md, "The dem module").
+cardem_add_module(dem SOURCES dem.c LIBS cardem_dem_kernel)

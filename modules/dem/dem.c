@@ -1,0 +1,806 @@
+/* dem — the mechanics stage of the electro-mechanical cases: the tissue
+ * moves as the 2-D bonded-particle DEM of dem_kernel.h (Brocklehurst et
+ * al. 2017 section 2.2.1; docs/models/dem.md, "The dem module").
+ *
+ * Each cell of the layout is a clump of 9 discs (host->tissue()); the
+ * bonds of the bonding rule join them (linear contact bonds, rest gap =
+ * the layout's gap, so the laid-out tissue is force-free). Every step the
+ * myofilament's sarcomere length sets each cell's length
+ *     L = L0 * SL / SL_ref_um
+ * at constant area (dem_radius_for_area, dem_set_shape), the DEM advances
+ * by `substeps` velocity-Verlet steps, and the module writes the cell
+ * centres, the cell's engineering strain (what the sac reads), the
+ * paper's fibre strain and the number of bonded neighbours. The bottom
+ * row is fixed in y, free in x. Bonds may break (tensile and shear
+ * strengths); the neighbour graph is then rebuilt from the intact bonds
+ * and republished with a new version, and gap_junction follows.
+ *
+ * Stiffness: kn from a target Young's modulus along the fibre, through
+ * the affine estimate of the assembly's modulus over its own bonds (see
+ * dem_affine_sums), ks = ks_over_kn kn. Mass: the real cell's (density
+ * times the cylinder pi (w/2)^2 L0) on the 2-D clump, i.e. an areal
+ * density rho * t with the effective thickness t = V_cell / A_union. */
+#include <cardem/module.h>
+
+#include "dem_kernel.h"
+
+#include <math.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+enum {
+    P_DENSITY,
+    P_E_KPA,
+    P_KS_OVER_KN,
+    P_KN,
+    P_BETA_N,
+    P_BETA_S,
+    P_TENSILE,
+    P_SHEAR,
+    P_SL_REF,
+    P_SL_REST,
+    P_STRAIN,
+    P_SUBSTEPS,
+    P_EQ_MS,
+    P_EQ_KE,
+    P_EQ_F,
+    P_LOAD_TOP,
+    P_STABILITY,
+    P_COUNT
+};
+
+enum { STRAIN_CELL = 0, STRAIN_FIBRE = 1 };
+
+static const cardem_param_decl params[P_COUNT] = {
+    [P_DENSITY] = {"density", CARDEM_PARAM_REAL, 1.06, "g/cm^3", 0.1, 10.0,
+                   "tissue density; a clump weighs density x pi (w/2)^2 L0 (21.3 ng for 100 x 16 um)", NULL},
+    [P_E_KPA] = {"E_kPa", CARDEM_PARAM_REAL, 20.0, "kPa", 1e-3, 1e4,
+                 "target Young's modulus of the assembly along the fibre (myocardium 10-100 kPa; "
+                 "passive rat myocardium 18 kPa, Berry et al. 2006)",
+                 NULL},
+    [P_KS_OVER_KN] = {"ks_over_kn", CARDEM_PARAM_REAL, 0.5, "1", 0.0, 10.0,
+                      "shear over normal bond stiffness", NULL},
+    [P_KN] = {"kn_pN_per_um", CARDEM_PARAM_REAL, 0.0, "pN/um", 0.0, 1e9,
+              "normal bond stiffness; 0: derived from E_kPa (docs/models/dem.md)", NULL},
+    [P_BETA_N] = {"beta_n", CARDEM_PARAM_REAL, 0.3, "1", 0.0, 10.0,
+                  "normal critical damping ratio of a bond's dashpot (the tissue damps ~beta sqrt(bonds))", NULL},
+    [P_BETA_S] = {"beta_s", CARDEM_PARAM_REAL, 0.3, "1", 0.0, 10.0,
+                  "shear critical damping ratio of a bond's dashpot", NULL},
+    [P_TENSILE] = {"tensile_strength_pN", CARDEM_PARAM_REAL, 0.0, "pN", 0.0, 1e12,
+                   "bond breaks when its spring tension exceeds this force; 0: unbreakable", NULL},
+    [P_SHEAR] = {"shear_strength_pN", CARDEM_PARAM_REAL, 0.0, "pN", 0.0, 1e12,
+                 "bond breaks when its shear spring force exceeds this; 0: unbreakable", NULL},
+    [P_SL_REF] = {"SL_ref_um", CARDEM_PARAM_REAL, 1.9, "um", 0.5, 5.0,
+                  "sarcomere length at which a cell has the layout's length L0 (rice2008 SL_cell_rest 1.9)",
+                  NULL},
+    [P_SL_REST] = {"SL_rest_um", CARDEM_PARAM_REAL, 1.9, "um", 0.5, 5.0,
+                   "resting sarcomere length, the zero of `strain` (as cell_strain; Rice et al. 2008 SL0 1.9)",
+                   NULL},
+    [P_STRAIN] = {"strain_source", CARDEM_PARAM_CHOICE, 0.0, "1", 0.0, 1.0,
+                  "what `strain` is: the cell's own L / L_rest - 1, or the fibre's stretch over L_rest",
+                  "cell|fibre"},
+    [P_SUBSTEPS] = {"substeps", CARDEM_PARAM_INT, 1.0, "1", 1.0, 10000.0,
+                    "DEM steps per mechanics step (DEM step = dt_ms / substeps)", NULL},
+    [P_EQ_MS] = {"equilibrate_ms", CARDEM_PARAM_REAL, 0.0, "ms", 0.0, 1e6,
+                 "before t = 0, run the DEM at the initial lengths for at most this long, until at rest", NULL},
+    [P_EQ_KE] = {"equilibrate_ke_aJ", CARDEM_PARAM_REAL, 1e-6, "aJ", 0.0, 1e6,
+                 "at rest: kinetic energy per cell below this ...", NULL},
+    [P_EQ_F] = {"equilibrate_force_pN", CARDEM_PARAM_REAL, 1e-2, "pN", 0.0, 1e6,
+                "... and the largest unbalanced force on a cell below this", NULL},
+    [P_LOAD_TOP] = {"load_top_kPa", CARDEM_PARAM_REAL, 0.0, "kPa", -1e4, 1e4,
+                    "constant traction pulling the top cell of every fibre upward (stretch protocol)", NULL},
+    [P_STABILITY] = {"stability", CARDEM_PARAM_CHOICE, 0.0, "1", 0.0, 1.0,
+                     "a DEM step above the critical step: refuse, or warn and run (for measuring the limit)",
+                     "refuse|warn"},
+};
+
+static const cardem_field_decl fields[] = {
+    {"SL", "um", CARDEM_FIELD_READ, "sarcomere length: sets the cell length L0 SL / SL_ref_um"},
+    {"x", "um", CARDEM_FIELD_WRITE, "cell centre x (moving)"},
+    {"y", "um", CARDEM_FIELD_WRITE, "cell centre y (moving)"},
+    {"strain", "1", CARDEM_FIELD_WRITE,
+     "engineering strain the sac reads: L / L_rest - 1 (strain_source cell) or the fibre's"},
+    {"fibre_strain", "1", CARDEM_FIELD_WRITE,
+     "distance to the next cell up the fibre over the layout's distance, minus 1 (top cell: the pair below)"},
+    {"degree", "1", CARDEM_FIELD_WRITE, "cells joined to this one by at least one intact bond"},
+};
+
+typedef struct {
+    const cardem_host *host;
+    void *hctx;
+    const cardem_tissue *t;
+    size_t n, nx, ny, nb;
+    unsigned np;
+    dem_system *s;
+    dem_par par;
+    double h;             /* DEM step (ms) */
+    int substeps;
+    double L0, A0, rho2d; /* um, um^2, ng/um^2 */
+    double thickness;     /* um */
+    double L_rest;        /* um */
+    double L_min, L_max;  /* solvable lengths (open interval) */
+    double sl_to_L;       /* SL_ref (um); L = L0 * (SL / SL_ref) */
+    int strain_src;
+    double eq_ms, eq_ke, eq_f;
+    /* state published besides the kernel's arrays */
+    double *L_cur;        /* [n] length the clump has */
+    double *r_cur;        /* [n] its disc radius (r0 at the layout, else r(L)) */
+    double *d_ref;        /* [n] reference distance to the next cell up the fibre (the pair below for the top) */
+    double *broken_d;     /* [nb] 0/1 */
+    /* graph */
+    uint32_t *g_off, *g_nb;
+    cardem_graph graph;
+    /* fields */
+    const double *SL;
+    double *fx_, *fy_, *strain, *fstrain, *degree;
+    /* per-step scratch */
+    atomic_size_t bad;    /* 1 + first failing cell seen (any), 0: none */
+    uint8_t *flag;        /* [n] 1: this cell failed */
+} dem_inst;
+
+/* ---------------------------------------------------------------- */
+/* Geometry and derived parameters                                    */
+/* ---------------------------------------------------------------- */
+
+/* Local offsets of the n particles of a clump of length L and radius r,
+ * centres on the local y axis spanning L end to end, and the clump's
+ * polar moment of area about its centre. */
+static double clump_shape(unsigned np, double L, double r, double *lxy)
+{
+    double u[256], sp = (L - 2.0 * r) / (double)(np - 1), A, c, J;
+    for (unsigned p = 0; p < np; p++) {
+        u[p] = ((double)p - 0.5 * (double)(np - 1)) * sp;
+        lxy[2 * p] = 0.0;
+        lxy[2 * p + 1] = u[p];
+    }
+    dem_union_line_moments(np, u, r, &A, &c, &J);
+    return J;
+}
+
+/* Affine sums of the layout's bonds: under a uniform stretch eps along
+ * the fibre (y) the rigid cells move by eps y_c, a bond's contact opens by
+ * eps dy_c along the fibre (dy_c: difference of its cells' centres), and
+ * its energy is eps^2 dy_c^2 (kn n_y^2 + ks n_x^2) / 2. Hence
+ *     E_affine = (kn S_n + ks S_s) / V,  S_n = sum dy_c^2 n_y^2,
+ *     S_s = sum dy_c^2 n_x^2,  V = cells_x w cells_y L0 t.              */
+static void dem_affine_sums(const cardem_tissue *t, double *Sn, double *Ss)
+{
+    double half = 0.5 * (double)(t->particles_per_cell - 1);
+    *Sn = *Ss = 0.0;
+    for (size_t b = 0; b < t->n_bonds; b++) {
+        uint32_t A = t->bond_cell[2 * b], B = t->bond_cell[2 * b + 1];
+        double yi = t->y_um[A] + ((double)t->bond_particle[2 * b] - half) * t->particle_spacing_um;
+        double yj = t->y_um[B] + ((double)t->bond_particle[2 * b + 1] - half) * t->particle_spacing_um;
+        double dx = t->x_um[B] - t->x_um[A], dy = yj - yi, d = hypot(dx, dy);
+        double nx = d > 0 ? dx / d : 0.0, ny = d > 0 ? dy / d : 1.0, dyc = t->y_um[B] - t->y_um[A];
+        *Sn += dyc * dyc * ny * ny;
+        *Ss += dyc * dyc * nx * nx;
+    }
+}
+
+/* Critical step of the damped bonded network. The kernel's estimate
+ * (dem_critical_step) damps with the largest bond ratio beta; but a body
+ * held by N bonds, each with a dashpot of ratio beta, is damped N times
+ * over, with a ratio of about beta sqrt(N) in its fastest mode — and the
+ * leapfrog's limit falls with that ratio. Per body and free degree of
+ * freedom (translation; rotation alike with I, lever arms), the fastest
+ * mode with every neighbour moving the other way (Gershgorin's bound):
+ *     omega^2 = 2 sum k / m,   zeta = sum c / (m omega),
+ *     h_c = (2 / omega) (sqrt(1 + zeta^2) - zeta),
+ * with c = 2 beta sqrt(m_c k) of each spring. Undamped this is the exact
+ * limit of a body between two fixed walls; with zeta it is the kernel's
+ * two-body damped limit. */
+typedef struct {
+    double dt;
+    size_t body;
+    int rotation;
+} dem_step_limit;
+
+static dem_step_limit damped_critical_step(const dem_system *s)
+{
+    dem_step_limit L = {.dt = INFINITY};
+    size_t nb = s->n_bodies;
+    double *acc = calloc(4 * nb + 1, sizeof *acc); /* sum k, sum c, sum k_rot, sum c_rot */
+    if (!acc)
+        return L;
+    for (size_t k = 0; k < s->n_bonds; k++) {
+        if (s->bstate[k] != DEM_BOND_INTACT)
+            continue;
+        const dem_bond_props *P = &s->props[s->btype[k]];
+        uint32_t i = s->bi[k], j = s->bj[k], A = s->pbody[i], B = s->pbody[j];
+        double im = s->inv_mc[A] + s->inv_mc[B], mc = im > 0.0 ? 1.0 / im : 0.0;
+        double cn = 2.0 * P->beta_n * sqrt(mc * P->kn), cs = 2.0 * P->beta_s * sqrt(mc * P->ks);
+        double dx = s->px[j] - s->px[i], dy = s->py[j] - s->py[i], d = hypot(dx, dy);
+        double nx = d > 0.0 ? dx / d : 1.0, ny = d > 0.0 ? dy / d : 0.0;
+        double li = s->radius[i] + 0.5 * (d - s->radius[i] - s->radius[j]);
+        double cx = s->px[i] + li * nx, cy = s->py[i] + li * ny;
+        uint32_t bodies[2] = {A, B};
+        for (int side = 0; side < 2; side++) {
+            uint32_t b = bodies[side];
+            double rx = cx - s->x[b], ry = cy - s->y[b];
+            double cr = rx * ny - ry * nx, dt = rx * nx + ry * ny;
+            acc[4 * b] += P->kn + P->ks;
+            acc[4 * b + 1] += cn + cs;
+            acc[4 * b + 2] += P->kn * cr * cr + P->ks * dt * dt;
+            acc[4 * b + 3] += cn * cr * cr + cs * dt * dt;
+        }
+    }
+    for (size_t b = 0; b < nb; b++) {
+        for (int rot = 0; rot < 2; rot++) {
+            double inert = rot ? s->inertia[b] : s->mass[b], K = acc[4 * b + 2 * rot], C = acc[4 * b + 2 * rot + 1];
+            int free_dof = rot ? !(s->fixed[b] & DEM_FIX_ROT)
+                               : (s->fixed[b] & (DEM_FIX_X | DEM_FIX_Y)) != (DEM_FIX_X | DEM_FIX_Y);
+            if (!free_dof || !(K > 0.0) || !(inert > 0.0))
+                continue;
+            double w = sqrt(2.0 * K / inert), z = C / (inert * w);
+            double dt = (2.0 / w) * (sqrt(1.0 + z * z) - z);
+            if (dt < L.dt) {
+                L.dt = dt;
+                L.body = b;
+                L.rotation = rot;
+            }
+        }
+    }
+    free(acc);
+    return L;
+}
+
+/* ---------------------------------------------------------------- */
+/* Graph from the intact bonds                                        */
+/* ---------------------------------------------------------------- */
+
+static int cmp_u32(const void *a, const void *b)
+{
+    uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* Rebuild the CSR graph of cells joined by >= 1 intact bond. */
+static int rebuild_graph(dem_inst *m)
+{
+    size_t n = m->n, nb = m->nb;
+    uint32_t *cnt = calloc(n + 1, sizeof *cnt);
+    uint32_t *tmp = malloc((2 * nb + 1) * sizeof *tmp);
+    if (!cnt || !tmp) {
+        free(cnt);
+        free(tmp);
+        return CARDEM_ENOMEM;
+    }
+    const uint32_t *bc = m->t->bond_cell;
+    for (size_t b = 0; b < nb; b++)
+        if (m->s->bstate[b] == DEM_BOND_INTACT) {
+            cnt[bc[2 * b] + 1]++;
+            cnt[bc[2 * b + 1] + 1]++;
+        }
+    for (size_t c = 0; c < n; c++)
+        cnt[c + 1] += cnt[c];
+    uint32_t *fill = malloc((n + 1) * sizeof *fill);
+    if (!fill) {
+        free(cnt);
+        free(tmp);
+        return CARDEM_ENOMEM;
+    }
+    memcpy(fill, cnt, (n + 1) * sizeof *fill);
+    for (size_t b = 0; b < nb; b++)
+        if (m->s->bstate[b] == DEM_BOND_INTACT) {
+            uint32_t A = bc[2 * b], B = bc[2 * b + 1];
+            tmp[fill[A]++] = B;
+            tmp[fill[B]++] = A;
+        }
+    free(fill);
+    /* sort and deduplicate each row, compacting in place */
+    size_t w = 0, maxdeg = 0;
+    for (size_t c = 0; c < n; c++) {
+        uint32_t b0 = cnt[c], b1 = cnt[c + 1];
+        qsort(tmp + b0, b1 - b0, sizeof *tmp, cmp_u32);
+        size_t row0 = w;
+        for (uint32_t e = b0; e < b1; e++)
+            if (e == b0 || tmp[e] != tmp[e - 1])
+                tmp[w++] = tmp[e];
+        m->g_off[c] = (uint32_t)row0;
+        if (w - row0 > maxdeg)
+            maxdeg = w - row0;
+    }
+    m->g_off[n] = (uint32_t)w;
+    memcpy(m->g_nb, tmp, w * sizeof *tmp);
+    free(tmp);
+    free(cnt);
+    m->graph.n_cells = n;
+    m->graph.offsets = m->g_off;
+    m->graph.neighbours = m->g_nb;
+    m->graph.max_degree = maxdeg;
+    m->graph.version++;
+    return CARDEM_OK;
+}
+
+/* ---------------------------------------------------------------- */
+/* Create / destroy                                                   */
+/* ---------------------------------------------------------------- */
+
+static void put_shape(dem_inst *m, size_t c, double L, double r);
+
+static void dem_destroy(void *inst)
+{
+    dem_inst *m = inst;
+    if (!m)
+        return;
+    dem_free(m->s);
+    free(m->L_cur);
+    free(m->r_cur);
+    free(m->d_ref);
+    free(m->broken_d);
+    free(m->g_off);
+    free(m->g_nb);
+    free(m->flag);
+    free(m);
+}
+
+static int dem_create_op(const cardem_module_ctx *ctx, void **out)
+{
+    const cardem_host *H = ctx->host;
+    void *hc = ctx->hctx;
+    const cardem_tissue *t = H->tissue(hc);
+    const double *v = ctx->params;
+    if (ctx->n_cells != ctx->n_cells_total)
+        return H->error(hc, CARDEM_EINVAL,
+                        "covers %zu of the %zu cells; the tissue's mechanics must cover all cells "
+                        "(remove its population)",
+                        ctx->n_cells, ctx->n_cells_total);
+    if (!t || t->layout == CARDEM_LAYOUT_CELLS || t->particles_per_cell < 2 || t->particles_per_cell > 256)
+        return H->error(hc, CARDEM_EINVAL,
+                        "needs a tissue of clumps (tissue layout grid or fibres, particles_per_cell 2..256); "
+                        "isolated cells take mechanics: cell_strain");
+    dem_inst *m = calloc(1, sizeof *m);
+    if (!m)
+        return H->error(hc, CARDEM_ENOMEM, "out of memory");
+    m->host = H;
+    m->hctx = hc;
+    m->t = t;
+    m->n = t->n_cells;
+    m->nx = t->cells_x;
+    m->ny = t->cells_y;
+    m->nb = t->n_bonds;
+    m->np = t->particles_per_cell;
+    m->substeps = (int)v[P_SUBSTEPS];
+    m->h = ctx->dt_ms / (double)m->substeps;
+    m->L0 = t->cell_length_um;
+    m->sl_to_L = v[P_SL_REF]; /* L = L0 (SL / SL_ref): exactly L0 at SL_ref */
+    m->L_rest = m->L0 * (v[P_SL_REST] / v[P_SL_REF]); /* exactly L0 when equal */
+    m->strain_src = (int)v[P_STRAIN];
+    m->eq_ms = v[P_EQ_MS];
+    m->eq_ke = v[P_EQ_KE];
+    m->eq_f = v[P_EQ_F];
+    double r0 = t->particle_radius_um;
+    m->A0 = dem_union_area_line(m->np, r0, t->particle_spacing_um);
+    /* 3-D cell volume on the 2-D clump: effective thickness V / A */
+    double V_cell = M_PI * 0.25 * t->cell_width_um * t->cell_width_um * m->L0;
+    m->thickness = V_cell / m->A0;
+    double rho3 = v[P_DENSITY] * 1e-3; /* g/cm^3 -> ng/um^3 */
+    m->rho2d = rho3 * m->thickness;
+    /* solvable lengths: pi L^2 / 4 > A0, and the discs still overlap */
+    m->L_min = sqrt(4.0 * m->A0 / M_PI);
+    m->L_max = 2.0 * (double)m->np * sqrt(m->A0 / ((double)m->np * M_PI)); /* n pi r^2 = A0, L = 2 n r */
+
+    double kn = v[P_KN], ratio = v[P_KS_OVER_KN];
+    double Sn = 0.0, Ss = 0.0;
+    dem_affine_sums(t, &Sn, &Ss);
+    if (!(kn > 0.0)) {
+        double Vt = (double)m->nx * t->cell_width_um * (double)m->ny * m->L0 * m->thickness;
+        double denom = Sn + ratio * Ss;
+        if (!(denom > 0.0)) {
+            size_t ny = m->ny;
+            dem_destroy(m);
+            return H->error(hc, CARDEM_EINVAL,
+                            "the tissue has no bond that resists a stretch along the fibre (cells_y %zu); "
+                            "give kn_pN_per_um",
+                            ny);
+        }
+        kn = v[P_E_KPA] * 1e3 * Vt / denom; /* kPa -> pN/um^2 */
+    }
+    dem_bond_props props = {.kn = kn,
+                            .ks = ratio * kn,
+                            .beta_n = v[P_BETA_N],
+                            .beta_s = v[P_BETA_S],
+                            .tensile_strength = v[P_TENSILE],
+                            .shear_strength = v[P_SHEAR]};
+    int rc = dem_from_tissue(t, m->rho2d, &props, DEM_REST_AT_SETUP, &m->s);
+    if (rc) {
+        dem_destroy(m);
+        return H->error(hc, rc, "cannot build the DEM from the tissue (%s)",
+                        rc == CARDEM_ENOMEM ? "out of memory" : "bad tissue geometry");
+    }
+    m->L_cur = malloc(m->n * sizeof *m->L_cur);
+    m->r_cur = malloc(m->n * sizeof *m->r_cur);
+    if (!m->L_cur || !m->r_cur) {
+        dem_destroy(m);
+        return H->error(hc, CARDEM_ENOMEM, "out of memory");
+    }
+    /* Every clump in the canonical shape of (L0, r0) (the layout's up to
+     * round-off), and the rest gaps taken again with the bond loop's own
+     * expression: the laid-out tissue is exactly force-free, and any
+     * shape is a function of (L, r) alone (restore). */
+    for (size_t c = 0; c < m->n; c++)
+        put_shape(m, c, m->L0, r0);
+    for (size_t b = 0; b < m->nb; b++) {
+        dem_system *s = m->s;
+        uint32_t i = s->bi[b], j = s->bj[b];
+        double dx = s->px[j] - s->px[i], dy = s->py[j] - s->py[i];
+        s->g0[b] = sqrt(dx * dx + dy * dy) - s->radius[i] - s->radius[j];
+    }
+    for (size_t c = 0; c < m->nx && c < m->n; c++)
+        dem_fix(m->s, c, DEM_FIX_Y); /* bottom row: fixed in y, free in x */
+    double load = v[P_LOAD_TOP] * 1e3 * t->cell_width_um * m->thickness; /* pN per top cell */
+    if (load != 0.0)
+        for (size_t c = (m->ny - 1) * m->nx; c < m->n; c++)
+            m->s->ext_fy[c] = load;
+    if ((rc = dem_finalize(m->s))) {
+        dem_destroy(m);
+        return H->error(hc, rc, "out of memory");
+    }
+    dem_step_limit e = damped_critical_step(m->s);
+    if (m->h > e.dt && v[P_STABILITY] != 0.0)
+        H->log(hc, CARDEM_LOG_WARN, "DEM step %g ms exceeds the critical step estimate %.4g ms; running anyway "
+               "(stability: warn)", m->h, e.dt);
+    else if (m->h > e.dt) {
+        int rot = e.rotation;
+        size_t body = e.body;
+        double dt = e.dt, mass = m->s->mass[body];
+        dem_destroy(m);
+        return H->error(hc, CARDEM_EUNSTABLE,
+                        "DEM step %g ms (dt_ms %g / substeps %d) exceeds the critical step %.4g ms (%s of cell "
+                        "%zu: kn %.4g pN/um, mass %.4g ng); lower time.dt_ms or E_kPa, or raise substeps",
+                        ctx->dt_ms / v[P_SUBSTEPS], ctx->dt_ms, (int)v[P_SUBSTEPS], dt,
+                        rot ? "rotation" : "translation", body, kn, mass);
+    }
+    m->d_ref = malloc(m->n * sizeof *m->d_ref);
+    if (m->d_ref)
+        for (size_t c = 0; c < m->n; c++) {
+            size_t lo = c, hi = c + m->nx;
+            if (m->ny < 2) {
+                m->d_ref[c] = 1.0;
+                continue;
+            }
+            if (c / m->nx + 1 == m->ny) {
+                lo = c - m->nx;
+                hi = c;
+            }
+            /* the DEM's own centres (the layout's up to round-off): 0 at rest, exactly */
+            m->d_ref[c] = hypot(m->s->x[hi] - m->s->x[lo], m->s->y[hi] - m->s->y[lo]);
+        }
+    m->broken_d = calloc(m->nb ? m->nb : 1, sizeof *m->broken_d);
+    m->g_off = calloc(m->n + 1, sizeof *m->g_off);
+    m->g_nb = malloc((2 * m->nb + 1) * sizeof *m->g_nb);
+    m->flag = calloc(m->n, 1);
+    if (!m->d_ref || !m->broken_d || !m->g_off || !m->g_nb || !m->flag) {
+        dem_destroy(m);
+        return H->error(hc, CARDEM_ENOMEM, "out of memory");
+    }
+    m->graph.version = 0;
+    if ((rc = rebuild_graph(m))) {
+        dem_destroy(m);
+        return H->error(hc, rc, "out of memory");
+    }
+    /* Small systems run serially: a parallel region per loop and substep
+     * costs more than it saves below some 10^4 bonds (the bits are the
+     * same either way: the kernel's loops do not depend on the split). */
+    if (m->nb >= 16384) {
+        m->par.fn = (dem_parallel_for_fn)H->parallel_for;
+        m->par.ctx = hc;
+    }
+    H->log(hc, CARDEM_LOG_INFO,
+           "DEM: %zu clumps, %zu bonds; kn %.4g pN/um, ks %.4g pN/um (E %g kPa along the fibre, affine), "
+           "cell mass %.4g ng (thickness %.4g um); critical step %.4g ms (%s, cell %zu), DEM step %g ms",
+           m->n, m->nb, kn, ratio * kn, v[P_E_KPA], m->s->mass[0], m->thickness, e.dt,
+           e.rotation ? "rotation" : "translation", e.body, m->h);
+    if ((rc = H->publish_graph(hc, &m->graph))) {
+        dem_destroy(m);
+        return rc;
+    }
+    *out = m;
+    return CARDEM_OK;
+}
+
+/* ---------------------------------------------------------------- */
+/* Shapes from SL, fields                                             */
+/* ---------------------------------------------------------------- */
+
+/* The clump of cell c at length L and radius r: a function of (L, r)
+ * alone, so a restored run rebuilds the same bits. */
+static void put_shape(dem_inst *m, size_t c, double L, double r)
+{
+    double lxy[512];
+    double J = clump_shape(m->np, L, r, lxy);
+    dem_set_shape(m->s, c, lxy, r, m->rho2d * J);
+    m->L_cur[c] = L;
+    m->r_cur[c] = r;
+}
+
+static int set_length(dem_inst *m, size_t c, double L)
+{
+    double r;
+    if (dem_radius_for_area(m->np, L, m->A0, &r) != CARDEM_OK)
+        return CARDEM_EINVAL;
+    put_shape(m, c, L, r);
+    return CARDEM_OK;
+}
+
+static void shapes_range(void *arg, size_t b, size_t e)
+{
+    dem_inst *m = arg;
+    for (size_t c = b; c < e; c++) {
+        double L = m->L0 * (m->SL[c] / m->sl_to_L);
+        if (L == m->L_cur[c])
+            continue;
+        if (!isfinite(L) || set_length(m, c, L)) {
+            m->flag[c] = 1;
+            atomic_store_explicit(&m->bad, 1, memory_order_relaxed);
+        }
+    }
+}
+
+static size_t first_flag(dem_inst *m)
+{
+    for (size_t c = 0; c < m->n; c++)
+        if (m->flag[c])
+            return c;
+    return m->n;
+}
+
+static int apply_shapes(dem_inst *m, double t_ms)
+{
+    atomic_store(&m->bad, 0);
+    int rc = m->host->parallel_for(m->hctx, m->n, shapes_range, m);
+    if (rc)
+        return rc;
+    if (atomic_load(&m->bad)) {
+        size_t c = first_flag(m);
+        return m->host->error(m->hctx, CARDEM_EINVAL,
+                              "cell %zu at t = %g ms: SL = %g um gives the cell length %g um, outside (%.4g, %.4g) "
+                              "um where %u discs keep the cell's area %.5g um^2; check the myofilament's SL and "
+                              "SL_ref_um",
+                              c, t_ms, m->SL[c], m->L0 * (m->SL[c] / m->sl_to_L), m->L_min, m->L_max, m->np, m->A0);
+    }
+    return CARDEM_OK;
+}
+
+static void fields_range(void *arg, size_t b, size_t e)
+{
+    dem_inst *m = arg;
+    const dem_system *s = m->s;
+    for (size_t c = b; c < e; c++) {
+        double x = s->x[c], y = s->y[c];
+        m->fx_[c] = x;
+        m->fy_[c] = y;
+        if (!isfinite(x) || !isfinite(y) || !isfinite(s->theta[c])) {
+            m->flag[c] = 1;
+            atomic_store_explicit(&m->bad, 1, memory_order_relaxed);
+        }
+        double fs = 0.0;
+        if (m->ny > 1) {
+            size_t lo = c, hi = c + m->nx;
+            if (c / m->nx + 1 == m->ny) {
+                lo = c - m->nx;
+                hi = c;
+            }
+            fs = hypot(s->x[hi] - s->x[lo], s->y[hi] - s->y[lo]) / m->d_ref[c] - 1.0;
+        }
+        m->fstrain[c] = fs;
+        m->strain[c] = m->strain_src == STRAIN_CELL ? m->L_cur[c] / m->L_rest - 1.0
+                                                     : (1.0 + fs) * m->L0 / m->L_rest - 1.0;
+        m->degree[c] = (double)(m->g_off[c + 1] - m->g_off[c]);
+    }
+}
+
+static int write_fields(dem_inst *m, double t_ms)
+{
+    atomic_store(&m->bad, 0);
+    int rc = m->host->parallel_for(m->hctx, m->n, fields_range, m);
+    if (rc)
+        return rc;
+    if (atomic_load(&m->bad)) {
+        size_t c = first_flag(m);
+        return m->host->error(m->hctx, CARDEM_ENUMERIC,
+                              "cell %zu at t = %g ms: position (%g, %g) um, angle %g rad is not finite; the DEM "
+                              "blew up: lower time.dt_ms or raise substeps, or check SL",
+                              c, t_ms, m->s->x[c], m->s->y[c], m->s->theta[c]);
+    }
+    return CARDEM_OK;
+}
+
+/* After bonds broke: flags, graph, log. */
+static int bonds_broke(dem_inst *m, double t_ms)
+{
+    uint32_t buf[64];
+    size_t got, total = 0, first = SIZE_MAX;
+    while ((got = dem_take_broken(m->s, buf, 64)) > 0) {
+        for (size_t k = 0; k < got; k++) {
+            m->broken_d[buf[k]] = 1.0;
+            if (buf[k] < first)
+                first = buf[k];
+        }
+        total += got;
+    }
+    if (!total)
+        return CARDEM_OK;
+    int rc = rebuild_graph(m);
+    if (rc)
+        return m->host->error(m->hctx, rc, "out of memory rebuilding the neighbour graph");
+    m->host->log(m->hctx, CARDEM_LOG_INFO,
+                 "t = %g ms: %zu bond(s) broke (first: bond %zu, cells %u-%u; %zu broken in all); neighbour "
+                 "graph republished, version %llu, max degree %zu",
+                 t_ms, total, first, m->t->bond_cell[2 * first], m->t->bond_cell[2 * first + 1], m->s->n_broken,
+                 (unsigned long long)m->graph.version, m->graph.max_degree);
+    return CARDEM_OK;
+}
+
+/* Largest unbalanced force on a free degree of freedom of a cell (pN). */
+static double max_unbalanced(const dem_system *s)
+{
+    double f = 0.0;
+    for (size_t b = 0; b < s->n_bodies; b++) {
+        double fx = s->inv_mx[b] > 0 ? fabs(s->fx[b]) : 0.0, fy = s->inv_my[b] > 0 ? fabs(s->fy[b]) : 0.0;
+        f = fmax(f, fmax(fx, fy));
+    }
+    return f;
+}
+
+static int equilibrate(dem_inst *m)
+{
+    double KE = 0.0, F = max_unbalanced(m->s), T = 0.0;
+    long steps = 0;
+    if (F <= m->eq_f) {
+        m->host->log(m->hctx, CARDEM_LOG_INFO,
+                     "equilibration: at rest from the start (largest unbalanced force %.3g pN <= %g pN, "
+                     "kinetic energy 0)",
+                     F, m->eq_f);
+        return CARDEM_OK;
+    }
+    while (T < m->eq_ms) {
+        dem_step(m->s, m->h, &m->par);
+        T += m->h;
+        steps++;
+        KE = dem_kinetic_energy(m->s) / (double)m->n;
+        F = max_unbalanced(m->s);
+        if (!isfinite(KE))
+            break;
+        if (KE < m->eq_ke && F < m->eq_f)
+            break;
+    }
+    int rc = bonds_broke(m, 0.0);
+    if (rc)
+        return rc;
+    m->s->time = 0.0;
+    if (!isfinite(KE))
+        return m->host->error(m->hctx, CARDEM_ENUMERIC,
+                              "equilibration blew up after %ld steps (%g ms); lower time.dt_ms or raise substeps",
+                              steps, T);
+    int ok = KE < m->eq_ke && F < m->eq_f;
+    m->host->log(m->hctx, ok ? CARDEM_LOG_INFO : CARDEM_LOG_WARN,
+                 "equilibration %s after %.6g ms (%ld DEM steps): kinetic energy %.3g aJ per cell (criterion < "
+                 "%g), largest unbalanced force %.3g pN (criterion < %g)%s",
+                 ok ? "reached rest" : "stopped at equilibrate_ms", T, steps, KE, m->eq_ke, F, m->eq_f,
+                 ok ? "" : "; raise equilibrate_ms");
+    return CARDEM_OK;
+}
+
+static int dem_init(void *inst)
+{
+    dem_inst *m = inst;
+    const cardem_host *H = m->host;
+    m->SL = H->field_in(m->hctx, "SL");
+    m->fx_ = H->field_out(m->hctx, "x");
+    m->fy_ = H->field_out(m->hctx, "y");
+    m->strain = H->field_out(m->hctx, "strain");
+    m->fstrain = H->field_out(m->hctx, "fibre_strain");
+    m->degree = H->field_out(m->hctx, "degree");
+    if (!m->SL || !m->fx_ || !m->fy_ || !m->strain || !m->fstrain || !m->degree)
+        return CARDEM_ELINK;
+    int rc = apply_shapes(m, 0.0);
+    if (rc)
+        return rc;
+    if (m->eq_ms > 0.0) {
+        dem_refresh_forces(m->s, &m->par);
+        if ((rc = equilibrate(m)))
+            return rc;
+    }
+    return write_fields(m, 0.0);
+}
+
+static int dem_step_op(void *inst, double t_ms, double dt_ms)
+{
+    dem_inst *m = inst;
+    (void)dt_ms;
+    int rc = apply_shapes(m, t_ms);
+    if (rc)
+        return rc;
+    size_t broke = 0;
+    for (int k = 0; k < m->substeps; k++)
+        broke += dem_step(m->s, m->h, &m->par);
+    if (broke && (rc = bonds_broke(m, t_ms + dt_ms)))
+        return rc;
+    return write_fields(m, t_ms + dt_ms);
+}
+
+static size_t dem_states(void *inst, cardem_state_array *out)
+{
+    dem_inst *m = inst;
+    dem_system *s = m->s;
+    const struct {
+        const char *name, *unit;
+        double *data;
+    } body[] = {
+        {"x", "um", s->x},         {"y", "um", s->y},         {"theta", "rad", s->theta},
+        {"vx", "um/ms", s->vx},    {"vy", "um/ms", s->vy},    {"omega", "rad/ms", s->omega},
+        {"fx", "pN", s->fx},       {"fy", "pN", s->fy},       {"torque", "pN um", s->torque},
+        {"L", "um", m->L_cur},     {"r", "um", m->r_cur},
+    };
+    size_t nbody = sizeof body / sizeof body[0], k = 0;
+    for (size_t i = 0; i < nbody; i++, k++)
+        if (out)
+            out[k] = (cardem_state_array){body[i].name, body[i].unit, body[i].data, m->n, 1};
+    if (m->nb) {
+        if (out) {
+            out[k] = (cardem_state_array){"bond_us", "um", s->us, m->nb, 0};
+            out[k + 1] = (cardem_state_array){"bond_broken", "1", m->broken_d, m->nb, 0};
+        }
+        k += 2;
+    }
+    return k;
+}
+
+/* After a restore: bond flags into the kernel, shapes from the lengths,
+ * particles from the restored poses, the graph. */
+static int dem_restored(void *inst)
+{
+    dem_inst *m = inst;
+    dem_system *s = m->s;
+    size_t nbroken = 0;
+    for (size_t b = 0; b < m->nb; b++) {
+        int br = m->broken_d[b] != 0.0;
+        s->bstate[b] = br ? DEM_BOND_BROKEN : DEM_BOND_INTACT;
+        s->breported[b] = (uint8_t)br;
+        nbroken += (size_t)br;
+    }
+    s->n_broken = s->n_reported = nbroken;
+    for (size_t c = 0; c < m->n; c++) {
+        double L = m->L_cur[c], r = m->r_cur[c];
+        if (!(L > 0.0) || !(r > 0.0) || !(L > 2.0 * r))
+            return m->host->error(m->hctx, CARDEM_ESTATE,
+                                  "restored clump of cell %zu has length %g um and radius %g um; not a clump", c, L,
+                                  r);
+        put_shape(m, c, L, r);
+    }
+    int rc = rebuild_graph(m);
+    if (rc)
+        return rc;
+    return write_fields(m, 0.0);
+}
+
+static const cardem_module_desc dem_desc = {
+    .abi_major = CARDEM_ABI_MAJOR,
+    .abi_minor = CARDEM_ABI_MINOR,
+    .name = "dem",
+    .version = "1.0.0",
+    .stage = CARDEM_STAGE_MECHANICS,
+    .summary = "2-D bonded-particle DEM: 9-disc clumps whose length follows SL at constant area, linear contact "
+               "bonds, bottom row fixed in y; strain, fibre strain, neighbour graph",
+    .reference = "Brocklehurst P, et al. (2017) section 2.2.1; Itasca PFC 5 linear contact bond; docs/models/dem.md",
+    .params = params,
+    .n_params = P_COUNT,
+    .fields = fields,
+    .n_fields = CARDEM_COUNT(fields),
+    .ops = {.create = dem_create_op,
+            .init = dem_init,
+            .step = dem_step_op,
+            .states = dem_states,
+            .restored = dem_restored,
+            .destroy = dem_destroy},
+};
+
+CARDEM_MODULE_DEFINE(dem_desc)

@@ -1,0 +1,156 @@
+#!/usr/bin/python3
+"""The dem mechanics module through the command line.
+
+usage: test_dem_module.py CASE CARDEM MODULE_PATH WORKDIR
+
+rest:      a tissue at SL_ref stays exactly at the layout (x, y, strains 0).
+shorten:   one cell of a 7 x 7 grid shortened by 10 %: the cell above moves
+           down, the one below up (it pulls), left and right neighbours
+           mirror each other; the bottom row keeps its y exactly.
+modulus:   a 6 x 16 fibre tissue pulled at the top (load_top_kPa),
+           equilibrated: the fibre-direction Young's modulus from the
+           interior strain against E_kPa.
+unstable:  a DEM step above the critical step is refused: exit 2, one line.
+breaking:  weak bonds around a cell shortened by 30 % break: the graph is
+           republished (log names the new version), the cell's degree drops,
+           gap_junction keeps running on the new graph (currents cancel).
+threads:   1 and 2 threads give the same bits (a tissue big enough for the
+           kernel's parallel loops).
+"""
+import os
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+
+case, cardem, modpath, work = sys.argv[1:5]
+os.makedirs(work, exist_ok=True)
+
+
+def run(text, *extra, expect=0, tag=""):
+    path = os.path.join(work, case + tag + ".yaml")
+    with open(path, "w") as f:
+        f.write(text)
+    out = os.path.join(work, case + tag + ".h5")
+    if os.path.exists(out):
+        os.remove(out)
+    r = subprocess.run([cardem, "run", path, "--module-path", modpath, "--output", out, *extra],
+                       capture_output=True, text=True)
+    if r.returncode != expect:
+        sys.exit(f"{case}: exit {r.returncode}, expected {expect}: {r.stderr}")
+    return out, r
+
+
+def scene(tissue, dur, sl="", dem="", fields="[x, y, strain, fibre_strain]", dt=0.02, extra_stages=""):
+    return f"""
+tissue: {tissue}
+time: {{duration_ms: {dur}, dt_ms: {dt}}}
+stages:
+{extra_stages}  myofilament: {{module: test_dem_sl{sl}}}
+  mechanics: {{module: dem, substeps: 24{dem}}}
+output: {{file: unused.h5, snapshot_every_ms: {dt}, snapshot_fields: {fields}}}
+"""
+
+
+def fields(out):
+    with h5py.File(out, "r") as f:
+        d = {k: f["/fields/" + k][:] for k in f["/fields"] if k != "time_ms"}
+        t = {k: f["/tissue/" + k][:] for k in f["/tissue"]}
+    return d, t
+
+
+if case == "rest":
+    out, _ = run(scene("{layout: fibres, cells_x: 8, cells_y: 6, seed: 2}", 2))
+    d, t = fields(out)
+    x0, y0 = d["x"][0], d["y"][0]
+    assert np.array_equal(d["x"], np.broadcast_to(x0, d["x"].shape)), "x moved at rest"
+    assert np.array_equal(d["y"], np.broadcast_to(y0, d["y"].shape)), "y moved at rest"
+    assert not np.any(d["strain"]) and not np.any(d["fibre_strain"]), "strain at rest"
+    print("rest: 100 steps x 24 substeps, x, y bit-identical to the layout, strains exactly 0")
+
+elif case == "shorten":
+    c = 3 * 7 + 3
+    out, _ = run(scene("{layout: grid, cells_x: 7, cells_y: 7}", 8,
+                       sl=f", cell: {c}, cell_SL_um: 1.71, ramp_ms: 2"))
+    d, t = fields(out)
+    dx, dy = d["x"][-1] - d["x"][0], d["y"][-1] - d["y"][0]
+    up, down, left, right = c + 7, c - 7, c - 1, c + 1
+    print(f"shorten: dy above {dy[up]:.6g} um, below {dy[down]:.6g} um, dx left {dx[left]:.4g} right {dx[right]:.4g},"
+          f" dy left {dy[left]:.4g} right {dy[right]:.4g}; strain of the cell {d['strain'][-1][c]:.6g}")
+    assert abs(d["strain"][-1][c] + 0.1) < 1e-12, "the cell's strain is L/L_rest - 1 = -0.1"
+    assert dy[up] < -1.0, "the cell above is pulled down"
+    assert dy[down] > 0.1, "the cell below is pulled up"
+    assert dy[up] < -dy[down], "the bottom row is fixed: the cell above moves more"
+    scale = abs(dy[up])
+    assert abs(dx[left] + dx[right]) < 1e-9 * scale and abs(dy[left] - dy[right]) < 1e-9 * scale, "mirror symmetry"
+    assert np.array_equal(d["y"][:, :7], np.broadcast_to(d["y"][0, :7], d["y"][:, :7].shape)), "bottom row y"
+    assert np.any(d["x"][-1, :7] != d["x"][0, :7]), "bottom row is free in x"
+
+elif case == "modulus":
+    E = 20.0
+    sig = 0.2  # kPa
+    out, r = run(scene("{layout: fibres, cells_x: 6, cells_y: 16, seed: 4}", 0.02,
+                       dem=f", E_kPa: {E}, load_top_kPa: {sig}, equilibrate_ms: 150, equilibrate_force_pN: 50, equilibrate_ke_aJ: 0.1"))
+    d, t = fields(out)
+    y0 = t["y_um"] if "y_um" in t else None
+    with h5py.File(out, "r") as f:
+        keys = list(f["/tissue"].keys())
+    ylay = d["y"][0] * 0
+    # the layout's centres: rerun without load
+    out0, _ = run(scene("{layout: fibres, cells_x: 6, cells_y: 16, seed: 4}", 0.02), tag="_ref")
+    d0, _ = fields(out0)
+    ylay = d0["y"][0]
+    uy = d["y"][0] - ylay
+    rows = np.arange(len(ylay)) // 6
+    inner = (rows >= 3) & (rows <= 12)
+    slope = np.polyfit(ylay[inner], uy[inner], 1)[0]
+    Em = sig / slope
+    eq = [l for l in r.stderr.splitlines() if "equilibration" in l]
+    print(f"modulus: strain {slope:.5g} under {sig} kPa -> E = {Em:.4g} kPa against E_kPa {E} (ratio {Em / E:.4f}); {eq}")
+    assert eq and "reached rest" in eq[0], "equilibrated"
+    assert 0.5 * E < Em <= 1.001 * E, "the affine estimate bounds the modulus from above"
+
+elif case == "unstable":
+    out, r = run(scene("{layout: fibres, cells_x: 4, cells_y: 4}", 1, dem=", substeps: 1").replace("substeps: 24, ", ""),
+                 expect=2)
+    lines = [l for l in r.stderr.splitlines() if l.strip()]
+    print("unstable:", lines)
+    assert len(lines) == 1 and "critical step" in lines[0] and " ms" in lines[0] and "cell" in lines[0]
+    assert not os.path.exists(out)
+
+elif case == "breaking":
+    c = 2 * 6 + 2
+    stages = "  coupling: {module: gap_junction, D_nS: 600}\n  ionic: {module: test_passive, g_m_nS: 10, Cm_pF: 100, E_mV: 0}\n"
+    text = scene("{layout: fibres, cells_x: 6, cells_y: 5, seed: 2}", 4,
+                 sl=f", cell: {c}, cell_SL_um: 1.33, ramp_ms: 1",
+                 dem=", tensile_strength_pN: 300, shear_strength_pN: 300",
+                 fields="[x, y, degree, Vm, I_gap]", extra_stages=stages)
+    text += "stimuli:\n  - {name: inject, t_ms: 0, duration_ms: 4, amplitude_nA: 0.1, region: {cells: [%d]}}\n" % c
+    out, r = run(text)
+    d, t = fields(out)
+    broke = [l for l in r.stderr.splitlines() if "broke" in l]
+    print("breaking:", broke[:2], "...", len(broke), "log lines; degree", d["degree"][0][c], "->", d["degree"][-1][c])
+    assert broke and "version 2" in broke[0]
+    assert d["degree"][-1][c] < d["degree"][0][c], "the cell lost neighbours"
+    assert np.sum(d["degree"][-1]) < np.sum(d["degree"][0])
+    # gap_junction follows the new graph: I_gap of every cell is D times its
+    # current neighbours' differences; the sum over the tissue stays 0, and
+    # the injected cell's current is smaller than over its first neighbours.
+    assert abs(np.sum(d["I_gap"][-1])) < 1e-9 * np.max(np.abs(d["I_gap"][-1]))
+
+elif case == "threads":
+    c = 15 * 40 + 20
+    text = scene("{layout: fibres, cells_x: 40, cells_y: 30, seed: 3}", 0.4,
+                 sl=f", cell: {c}, cell_SL_um: 1.6, ramp_ms: 0.2")
+    o1, _ = run(text, "--threads", "1", tag="_1")
+    o2, _ = run(text, "--threads", "2", tag="_2")
+    a, _ = fields(o1)
+    b, _ = fields(o2)
+    for k in a:
+        assert np.array_equal(a[k], b[k]), f"{k} differs between 1 and 2 threads"
+    moved = np.max(np.abs(a["y"][-1] - a["y"][0]))
+    print(f"threads: {len(a['x'])} snapshots of {a['x'].shape[1]} cells bit-identical; largest motion {moved:.3g} um")
+    assert moved > 0.01
+else:
+    sys.exit("unknown case " + case)
