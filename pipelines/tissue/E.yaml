@@ -3,8 +3,9 @@
 # seeded random offset per fibre, 9-particle clumps, bonds at gap <= 0.25 r),
 # gap junctions D = 600 nS per neighbouring pair on the static grid, cells
 # from the single cell paced 100 beats at 1 Hz (scripts/make-initial-states.sh).
-# S1 at t = 1 ms to the top 15 rows (2 nA, 2 ms); S2 to the lower-left quarter
-# (fibres 0-599, rows 0-199); its time is found by scripts/s2_search.py.
+# S1 at t = 1 ms to the top 15 rows (2 nA, 2 ms); S2 to the left half of the lower-middle band
+# (fibres 0-599, rows 100-199: tissue below it lets the broken front curl under
+# it); its time is found by scripts/s2_search.py.
 description: tissue E, electrical only, control
 tissue: {layout: fibres, cells_x: 1200, cells_y: 400, seed: 1}
 time: {duration_ms: 4000, dt_ms: 0.02}
@@ -15,6 +16,6 @@ stages:
   analysis: {module: activation}
 stimuli:
   - {name: s1, t_ms: 1, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [385, 400]}}
-  - {name: s2, t_ms: 250, duration_ms: 2, amplitude_nA: 2, region: {x_cells: [0, 600], y_cells: [0, 200]}}
+  - {name: s2, t_ms: 250, duration_ms: 2, amplitude_nA: 2, region: {x_cells: [0, 600], y_cells: [100, 200]}}
 output: {file: out/tissue/E.h5, flush_every_ms: 100, snapshot_every_ms: 1, snapshot_fields: [Vm],
          snapshot_precision: single}

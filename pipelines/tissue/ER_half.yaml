@@ -8,8 +8,9 @@
 # seeded random offset per fibre, 9-particle clumps, bonds at gap <= 0.25 r),
 # gap junctions (here 150 nS) per neighbouring pair on the static grid, cells
 # from the single cell paced 100 beats at 1 Hz (scripts/make-initial-states.sh).
-# S1 at t = 1 ms to the top 10 rows (2 nA, 2 ms); S2 to the lower-left quarter
-# (fibres 0-299, rows 0-99); its time is found by scripts/s2_search.py.
+# S1 at t = 1 ms to the top 10 rows (2 nA, 2 ms); S2 to the left half of the lower-middle band
+# (fibres 0-299, rows 50-99: tissue below it lets the broken front curl under
+# it); its time is found by scripts/s2_search.py.
 description: tissue ER, half-size analogue (600 x 200 cells, D = 150 nS), for spiral tests
 tissue: {layout: fibres, cells_x: 600, cells_y: 200, seed: 1}
 time: {duration_ms: 1000, dt_ms: 0.02}
@@ -20,6 +21,6 @@ stages:
   analysis: {module: activation}
 stimuli:
   - {name: s1, t_ms: 1, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [190, 200]}}
-  - {name: s2, t_ms: 250, duration_ms: 2, amplitude_nA: 2, region: {x_cells: [0, 300], y_cells: [0, 100]}}
+  - {name: s2, t_ms: 250, duration_ms: 2, amplitude_nA: 2, region: {x_cells: [0, 300], y_cells: [50, 100]}}
 output: {file: out/tissue/ER_half.h5, flush_every_ms: 100, snapshot_every_ms: 5, snapshot_fields: [Vm],
          snapshot_precision: single}
