@@ -145,9 +145,8 @@ static int write_tissue(cdm_sim *sim)
     cdm_output *o = sim->out;
     const cardem_tissue *t = cdm_tissue_view(sim->tissue);
     const cardem_graph *g = cdm_tissue_graph(sim->tissue);
-    static const char *const layouts[] = {"cells", "grid", "fibres"};
     size_t N = sim->n_cells;
-    int rc = cdm_output_attr_string(o, "/tissue", "layout", layouts[t->layout]);
+    int rc = cdm_output_attr_string(o, "/tissue", "layout", cdm_layout_name(t->layout));
     rc |= cdm_output_attr_double(o, "/tissue", "cells_x", (double)t->cells_x);
     rc |= cdm_output_attr_double(o, "/tissue", "cells_y", (double)t->cells_y);
     rc |= cdm_output_attr_double(o, "/tissue", "cell_length_um", t->cell_length_um);

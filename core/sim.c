@@ -563,10 +563,9 @@ void cdm_sim_describe(const cdm_sim *sim, FILE *f)
 {
     const cardem_tissue *t = cdm_tissue_view(sim->tissue);
     const cardem_graph *g = cdm_tissue_graph(sim->tissue);
-    static const char *const layouts[] = {"cells", "grid", "fibres"};
     double box[4];
     cdm_tissue_bbox(sim->tissue, box);
-    fprintf(f, "tissue: %s, %zu x %zu cells of %g x %g um, %.4g x %.4g mm\n", layouts[t->layout], t->cells_x,
+    fprintf(f, "tissue: %s, %zu x %zu cells of %g x %g um, %.4g x %.4g mm\n", cdm_layout_name(t->layout), t->cells_x,
             t->cells_y, t->cell_width_um, t->cell_length_um, (box[1] - box[0]) / 1000, (box[3] - box[2]) / 1000);
     if (t->particles_per_cell)
         fprintf(f, "clumps: %u particles per cell (r %g um, spacing %g um), %zu particles; %zu bonds (gap <= %g r), "

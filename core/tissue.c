@@ -91,7 +91,7 @@ static int find_bonds(cdm_tissue *t, bond_list *out)
     size_t nb = nbx * nby;
     double *px = malloc(P * sizeof *px), *py = malloc(P * sizeof *py);
     size_t *bin_of = malloc(P * sizeof *bin_of), *start = calloc(nb + 1, sizeof *start);
-    size_t *sorted = malloc(P * sizeof *sorted), cand[256];
+    size_t *sorted = malloc(P * sizeof *sorted), *cand = NULL, cand_cap = 0;
     int rc = (px && py && bin_of && start && sorted) ? 0 : CARDEM_ENOMEM;
     for (size_t i = 0; i < P && !rc; i++) {
         cdm_tissue_particle(v, i / np, (unsigned)(i % np), &px[i], &py[i]);
@@ -121,10 +121,21 @@ static int find_bonds(cdm_tissue *t, bond_list *out)
                     if (j <= i || j / np == ci)
                         continue;
                     double dx = px[j] - px[i], dy = py[j] - py[i];
-                    if (dx * dx + dy * dy <= reach2 && nc < 256)
-                        cand[nc++] = j;
+                    if (dx * dx + dy * dy > reach2)
+                        continue;
+                    if (nc == cand_cap) { /* every candidate is kept: no cap */
+                        size_t cap = cand_cap ? 2 * cand_cap : 64, *c = realloc(cand, cap * sizeof *c);
+                        if (!c) {
+                            rc = CARDEM_ENOMEM;
+                            break;
+                        }
+                        cand = c;
+                        cand_cap = cap;
+                    }
+                    cand[nc++] = j;
                 }
-        qsort(cand, nc, sizeof *cand, cmp_size);
+        if (nc)
+            qsort(cand, nc, sizeof *cand, cmp_size);
         for (size_t k = 0; k < nc && !rc; k++)
             rc = bond_push(out, (uint32_t)ci, (uint8_t)(i % np), (uint32_t)(cand[k] / np), (uint8_t)(cand[k] % np));
     }
@@ -133,6 +144,7 @@ static int find_bonds(cdm_tissue *t, bond_list *out)
     free(bin_of);
     free(start);
     free(sorted);
+    free(cand);
     return rc;
 }
 
@@ -289,6 +301,12 @@ void cdm_tissue_free(cdm_tissue *t)
     free(t->offsets);
     free(t->neighbours);
     free(t);
+}
+
+const char *cdm_layout_name(cardem_layout layout)
+{
+    static const char *const names[] = {"cells", "grid", "fibres"};
+    return (unsigned)layout < sizeof names / sizeof names[0] ? names[layout] : "?";
 }
 
 const cardem_tissue *cdm_tissue_view(const cdm_tissue *t)

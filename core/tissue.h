@@ -29,6 +29,9 @@ int cdm_tissue_build(const cdm_tissue_spec *spec, cdm_tissue **out, cdm_err *err
 /** Free (NULL is fine). */
 void cdm_tissue_free(cdm_tissue *t);
 
+/** "cells", "grid" or "fibres": the layout's name in pipelines and output. */
+const char *cdm_layout_name(cardem_layout layout);
+
 /** The public, read-only view handed to modules. */
 const cardem_tissue *cdm_tissue_view(const cdm_tissue *t);
 /** The neighbour graph of the bonding rule. */

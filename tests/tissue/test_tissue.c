@@ -98,6 +98,29 @@ START_TEST(fibres_match_brute_force)
 }
 END_TEST
 
+/* Dense clumps and a wide gap: a particle has hundreds of bonding
+ * candidates (here up to ~500), every one of which must be kept. */
+START_TEST(dense_clumps_match_brute_force)
+{
+    cdm_tissue_spec s = spec(CDM_LAYOUT_FIBRES, 3, 2, 8);
+    s.particles_per_cell = 200;
+    s.bond_gap_r = 2.0;
+    check_against_brute_force(&s);
+    /* the case is the one it claims: some particle has > 256 bonds */
+    cdm_tissue *t = build(&s);
+    const cardem_tissue *v = cdm_tissue_view(t);
+    size_t run = 0, longest = 0;
+    for (size_t b = 0; b < v->n_bonds; b++) {
+        int same = b && v->bond_cell[2 * b] == v->bond_cell[2 * b - 2] &&
+                   v->bond_particle[2 * b] == v->bond_particle[2 * b - 2];
+        run = same ? run + 1 : 1;
+        longest = run > longest ? run : longest;
+    }
+    ck_assert_msg(longest > 256, "densest particle has %zu bonds", longest);
+    cdm_tissue_free(t);
+}
+END_TEST
+
 START_TEST(grid_matches_brute_force_and_has_four_neighbours)
 {
     cdm_tissue_spec s = spec(CDM_LAYOUT_GRID, 7, 5, 1);
@@ -234,6 +257,7 @@ int main(void)
     TCase *tc = tcase_create("tissue");
     tcase_set_timeout(tc, 60);
     tcase_add_test(tc, fibres_match_brute_force);
+    tcase_add_test(tc, dense_clumps_match_brute_force);
     tcase_add_test(tc, grid_matches_brute_force_and_has_four_neighbours);
     tcase_add_test(tc, clump_geometry);
     tcase_add_test(tc, fibre_neighbours_follow_the_closed_form);
