@@ -3,7 +3,7 @@
 # Usage: bash scripts/deps.sh   (as root, or with sudo available)
 set -euo pipefail
 pkgs=(gcc make cmake pkg-config libyaml-dev libgsl-dev libhdf5-dev check
-      python3 python3-numpy python3-h5py python3-matplotlib git)
+      python3 python3-numpy python3-h5py python3-matplotlib python3-scipy python3-yaml git)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
