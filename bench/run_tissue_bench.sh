@@ -144,7 +144,10 @@ done
 DUR=$($PY -c "print(f'{$STEPS * 0.02:.10g}')")
 size_sets() { # NX NY: overrides for that size (the full size is E.yaml's own)
     local nx=$1 ny=$2
-    SIZE_SETS=(--set "time.duration_ms=$DUR" --set output.snapshot_every_ms=0 --set output.snapshot_fields=~)
+    # E.yaml's probes name cells of the 1200 x 400 tissue (out of range at the
+    # smaller sizes): off at every size, so that the sizes run the same work
+    SIZE_SETS=(--set "time.duration_ms=$DUR" --set output.snapshot_every_ms=0 --set output.snapshot_fields=~
+        --set probes=~)
     if [ "$nx" != 1200 ] || [ "$ny" != 400 ]; then
         SIZE_SETS+=(--set "tissue.cells_x=$nx" --set "tissue.cells_y=$ny"
             --set "stimuli.0.region.y_cells=[$((ny - 15)), $ny]"
@@ -183,7 +186,7 @@ done
 CMP_SETS=(--set "time.duration_ms=$COMPARE_MS" --set tissue.cells_x=300 --set tissue.cells_y=100
     --set "stimuli.0.region.y_cells=[85, 100]" --set "stimuli.1.region.x_cells=[0, 150]"
     --set "stimuli.1.region.y_cells=[0, 50]" --set output.snapshot_every_ms=1 --set "output.snapshot_fields=[Vm]"
-    --set output.snapshot_precision=double) # E.yaml writes float32 snapshots; compare all 64 bits
+    --set output.snapshot_precision=double --set probes=~) # E.yaml writes float32 snapshots; compare all 64 bits
 for T in 1 2; do
     echo "run_tissue_bench: comparison run 300 x 100, $COMPARE_MS ms, snapshots on, --threads $T..." >&2
     timed "$LOGS/compare_t$T.log" run "$PIPE" --threads "$T" --quiet --output "$LOGS/compare_t$T.h5" "${CMP_SETS[@]}"

@@ -232,10 +232,11 @@ class Runner:
         d = self.a.duration if self.a.duration else t_s2 + self.a.observe
         return math.ceil(d / self.dt - 1e-9) * self.dt
 
-    def cardem_run(self, extra, out, what):
+    def cardem_run(self, extra, out, what, threads=None):
         cmd = [self.cardem, "run", self.a.pipeline, "--output", out, "--quiet"] + extra
-        if self.a.threads:
-            cmd += ["--threads", str(self.a.threads)]
+        threads = threads or self.a.threads
+        if threads:
+            cmd += ["--threads", str(threads)]
         try:
             p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         except OSError as e:
@@ -259,7 +260,9 @@ class Runner:
                   "--set", f"{self.act}.t_start_ms={t_ck:.10g}",
                   "--checkpoint-every", f"{t_ck:.10g}", "--checkpoint", ck]
         w0 = time.monotonic()
-        self.cardem_run(extra, os.path.join(self.workdir, "s1.h5"), f"the S1 run to {t_ck:g} ms")
+        # The S1 run is alone on the machine: it gets the threads of all the jobs
+        s1_threads = self.a.s1_threads or (self.a.threads * self.a.jobs if self.a.threads else None)
+        self.cardem_run(extra, os.path.join(self.workdir, "s1.h5"), f"the S1 run to {t_ck:g} ms", s1_threads)
         if not os.path.exists(ck):
             raise UserError(f"the S1 run to {t_ck:g} ms wrote no checkpoint {ck}")
         self.restore = ck
@@ -326,6 +329,8 @@ def main(argv):
     ap.add_argument("--cardem", default=default_cardem(), help="cardem binary (default: $CARDEM or build/bin/cardem)")
     ap.add_argument("--threads", type=int, help="--threads for each cardem run")
     ap.add_argument("--jobs", type=int, default=1, help="coarse-scan trials run at once (default 1)")
+    ap.add_argument("--s1-threads", type=int,
+                    help="--threads of the S1 checkpoint run, which runs alone (default: --threads x --jobs)")
     ap.add_argument("--checkpoint-lead", type=float, default=1.0,
                     help="the S1 checkpoint is taken this many ms before t-min (default 1)")
     ap.add_argument("--no-checkpoint", action="store_true", help="run every trial from t = 0")
