@@ -1,6 +1,7 @@
 /* checkpoint.c — checkpoints: every field and every published module
  * state, bit for bit, with the names that make a mismatched restore
- * refusable (module names, ABI, state names and lengths). */
+ * refusable (module names and major versions, ABI, state names and
+ * lengths). */
 #include <hdf5.h>
 #include <math.h>
 #include <stdio.h>
@@ -98,6 +99,14 @@ static int read_array(hid_t g, const char *name, double *v, size_t n, const char
     return rc;
 }
 
+/* The major number of a "MAJOR.MINOR.PATCH" module version (-1 if it has none). */
+static long version_major(const char *v)
+{
+    char *end;
+    long m = strtol(v, &end, 10);
+    return end == v ? -1 : m;
+}
+
 static hsize_t count_links(hid_t g)
 {
     H5G_info_t info;
@@ -164,16 +173,27 @@ int cdm_checkpoint_read(cdm_sim *sim, const char *path, cdm_err *err)
                           sim->n_inst);
         for (size_t k = 0; k < sim->n_inst && !rc; k++) {
             cdm_instance *in = &sim->inst[k];
-            char name[32], iname[200] = "", mname[200] = "";
+            char name[32], iname[200] = "", mname[200] = "", vname[64] = "";
             double ns = -1;
             snprintf(name, sizeof name, "%zu", k);
             hid_t g = H5Gopen2(gi, name, H5P_DEFAULT);
             cdm_h5_get_string(g, "instance", iname, sizeof iname);
             cdm_h5_get_string(g, "module", mname, sizeof mname);
+            cdm_h5_get_string(g, "version", vname, sizeof vname);
             cdm_h5_get_double(g, "n_states", &ns);
             if (strcmp(mname, in->mod.desc->name) != 0 || strcmp(iname, in->name) != 0)
                 rc = cdm_errf(err, CARDEM_ESTATE, "%s: instance %zu is %s in the checkpoint but %s here", path, k,
                               iname, in->name);
+            /* Semantic versions: a minor or patch release keeps the meaning
+             * of the states (gap_junction 1.0 -> 1.1 added an optional
+             * field); another major may not, so it is refused even when
+             * the state names and lengths agree. */
+            else if (version_major(vname) != version_major(in->mod.desc->version))
+                rc = cdm_errf(err, CARDEM_ESTATE,
+                              "%s: %s was written by %s %s, this is %s %s (another major version); rerun from the "
+                              "start or give the old module's directory with --module-path",
+                              path, in->name, mname, vname[0] ? vname : "(no version)", in->mod.desc->name,
+                              in->mod.desc->version);
             else if (ns != (double)in->n_states)
                 rc = cdm_errf(err, CARDEM_ESTATE, "%s: %s has %g states in the checkpoint, %zu here", path, in->name,
                               ns, in->n_states);

@@ -207,13 +207,18 @@ output: {file: $tmp/full.h5}
 YAML
   "$cardem" run "$tmp/p.yaml" --quiet --output "$tmp/first.h5" --set time.duration_ms=10 --checkpoint-every 10 \
       --checkpoint "$tmp/c.h5" 2> /dev/null || fail "checkpointing run failed"
-  "$py" - "$tmp/c.h5" "$tmp/old.h5" "$tmp/novm.h5" "$tmp/extra.h5" <<'PY' || fail "cannot edit the checkpoint"
+  "$py" - "$tmp/c.h5" "$tmp/old.h5" "$tmp/novm.h5" "$tmp/extra.h5" "$tmp/minor.h5" "$tmp/major.h5" <<'PY' ||
 import shutil, sys, h5py, numpy as np
-src, old, novm, extra = sys.argv[1:]
+src, old, novm, extra, minor, major = sys.argv[1:]
 with h5py.File(src, "r") as f:
     assert "fibroblast" in f["fields"], list(f["fields"])
-for dst in (old, novm, extra):
+    ionic = [g.name for g in f["instances"].values() if g.attrs["module"] == "courtemanche1998"]
+    assert len(ionic) == 1, ionic
+for dst in (old, novm, extra, minor, major):
     shutil.copy(src, dst)
+for dst, v in ((minor, "1.9.7"), (major, "7.0.0")):  # courtemanche1998 is 1.2.0
+    with h5py.File(dst, "a") as f:
+        f[ionic[0]].attrs.modify("version", v)
 with h5py.File(old, "a") as f:
     del f["fields/fibroblast"]
 with h5py.File(novm, "a") as f:
@@ -221,6 +226,7 @@ with h5py.File(novm, "a") as f:
 with h5py.File(extra, "a") as f:
     f["fields/not_here"] = np.zeros(24)
 PY
+      fail "cannot edit the checkpoint"
   "$cardem" run "$tmp/p.yaml" --quiet --output "$tmp/r_new.h5" --restore "$tmp/c.h5" 2> /dev/null || fail "restore failed"
   "$cardem" run "$tmp/p.yaml" --quiet --output "$tmp/r_old.h5" --restore "$tmp/old.h5" 2> "$tmp/err" ||
       fail "restore of a checkpoint without the unwritten field failed: $(cat "$tmp/err")"
@@ -239,6 +245,14 @@ PY
   [ $rc -eq 2 ] && grep -q "checkpoint has 11 fields, of which this pipeline has 10" "$tmp/err" || fail "extra field: $rc $(cat "$tmp/err")"
   [ ! -e "$tmp/x.h5" ] || fail "refused restore created output"
   echo "ok: missing written field and extra field refused: $(cat "$tmp/err")"
+  # Module versions: another minor restores, another major is refused.
+  "$cardem" run "$tmp/p.yaml" --quiet --output "$tmp/r_minor.h5" --restore "$tmp/minor.h5" 2> "$tmp/err" ||
+      fail "restore of another minor version failed: $(cat "$tmp/err")"
+  "$cardem" run "$tmp/p.yaml" --output "$tmp/x.h5" --restore "$tmp/major.h5" 2> "$tmp/err"; rc=$?
+  [ $rc -eq 2 ] && grep -q "ionic:courtemanche1998 was written by courtemanche1998 7.0.0, this is courtemanche1998 .* (another major version)" \
+      "$tmp/err" || fail "another major version: $rc $(cat "$tmp/err")"
+  [ ! -e "$tmp/x.h5" ] || fail "refused restore created output"
+  echo "ok: another minor version restores, another major is refused: $(cat "$tmp/err")"
   ;;
 sigint)
   cat > "$tmp/long.yaml" <<YAML
