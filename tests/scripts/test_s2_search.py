@@ -90,7 +90,7 @@ fake = os.path.join(HERE, "fake_cardem.py")
 common = ["--observe", 500, "--cardem", fake, "--workdir", P("work")]
 # Found: 250 b, 270 b, then 290 and 310 spiral (two at once); 280 b, 285 spiral -> 285 (tol 5).
 rc, out, err = call("s2_search.py", P("p.yaml"), "--t-min", 250, "--t-max", 450, "--step", 20, "--tol", 5,
-                    "--keep", "--json", "--jobs", 2, *common)
+                    "--keep", "--json", "--jobs", 2, "--threads", 1, *common)
 assert rc == 0, err
 r = json.loads(out)
 assert r["found"] and r["t_s2_ms"] == 285.0 and r["bracket"] == [280.0, 285.0], r
@@ -100,6 +100,8 @@ kept = r["workdir"]
 log = open(os.path.join(kept, "calls.log")).read().splitlines()
 assert len(log) == 7 and "--checkpoint-every 249" in log[0] and all("--restore" in ln for ln in log[1:]), log
 assert all("stimuli.0.t_ms=" in ln and "stages.analysis.1.t_start_ms=" in ln for ln in log), log
+# The S1 run is alone: threads x jobs; the trials run two at once on their --threads.
+assert log[0].endswith("--threads 2") and all(ln.endswith("--threads 1") for ln in log[1:]), log
 shutil.rmtree(kept)
 # As a command, text: nothing found -> exit 1, trial lines, the trial directory removed.
 p = sub("s2_search.py", P("p.yaml"), "--t-min", 410, "--t-max", 430, *common)
