@@ -71,6 +71,7 @@ enum {
     P_CLAMP_NAI_KI,
     P_SCHEME,
     P_RATES,
+    P_SIMD,
     /* Remodelling (factors on top of the cell type; 1 and 0 = control). */
     P_G_CAL_SCALE,
     P_G_TO_SCALE,
@@ -181,6 +182,7 @@ static const cardem_param_decl colman_params[P_COUNT] = {
     [P_CLAMP_NAI_KI] = CRN_FAMILY_CLAMP_PARAM(COLMAN_CLAMP_DEFAULT, COLMAN_CLAMP_WHY),
     [P_SCHEME] = CRN_FAMILY_SCHEME_PARAM(SCHEME_DEFAULT),
     [P_RATES] = CRN_FAMILY_RATES_PARAM(RATES_DEFAULT),
+    [P_SIMD] = CRN_FAMILY_SIMD_PARAM(1.0),
     [P_G_CAL_SCALE] = SCALE_PARAM("g_CaL_scale", "factor on g_CaL"),
     [P_G_TO_SCALE] = SCALE_PARAM("g_to_scale", "factor on g_to"),
     [P_G_KUR_SCALE] = SCALE_PARAM("g_Kur_scale", "factor on g_Kur"),
@@ -249,6 +251,7 @@ static int colman_create(const cardem_module_ctx *ctx, void **out)
     p->clamp_Nai_Ki = v[P_CLAMP_NAI_KI] != 0.0;
     p->scheme = (int)v[P_SCHEME];
     p->rate_table = (int)v[P_RATES];
+    setup.simd = (int)v[P_SIMD];
     /* CRN's initial state with the Maleckar gates at their steady state
      * there and MSCSF's Nai and Ki (the values its Colman model holds
      * constant, hence the clamp values); pace it (pipelines/pace/) before

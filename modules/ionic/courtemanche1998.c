@@ -50,6 +50,7 @@ enum {
     P_CLAMP_NAI_KI,
     P_SCHEME,
     P_RATES,
+    P_SIMD,
     P_COUNT
 };
 
@@ -115,6 +116,7 @@ static const cardem_param_decl crn_params[P_COUNT] = {
     [P_CLAMP_NAI_KI] = CRN_FAMILY_CLAMP_PARAM(0.0, "off: CRN's dynamic Nai and Ki"),
     [P_SCHEME] = CRN_FAMILY_SCHEME_PARAM(SCHEME_DEFAULT),
     [P_RATES] = CRN_FAMILY_RATES_PARAM(0.0),
+    [P_SIMD] = CRN_FAMILY_SIMD_PARAM(1.0),
 };
 
 /* ------------------------------------------------------------------ */
@@ -154,6 +156,7 @@ static int crn_create(const cardem_module_ctx *ctx, void **out)
     p->clamp_Nai_Ki = v[P_CLAMP_NAI_KI] != 0.0;
     p->scheme = (int)v[P_SCHEME];
     p->rate_table = (int)v[P_RATES];
+    setup.simd = (int)v[P_SIMD];
     crn1998_initial_state(setup.y0);
     return crn_family_create(ctx, &setup, out);
 }

@@ -11,6 +11,7 @@
  * the ui beta rate. Written from the equations; no code was copied.
  */
 #include "crn1998_model.h"
+#include "crn1998_simd.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -391,7 +392,6 @@ typedef struct {
     double d_NaK; /* 1 + 0.1245 exp(-0.1 V F/RT) + sigma exp(-V F/RT), eq. 58 */
     double e_gFV; /* exp(gamma V F / RT), eq. 60 */
 } voltage_factors_t;
-#define N_TABLE_FACTORS 5
 
 static inline void voltage_factors(const crn1998_params *p, const crn1998_consts *k, double V,
                                    voltage_factors_t *f)
@@ -412,18 +412,16 @@ static inline void voltage_factors(const crn1998_params *p, const crn1998_consts
  * instead of taking exp of the interpolated tau changes the result by
  * O(h^2) as the tau table itself does (docs/performance.md, "Rate table
  * decays"); it saves the exp of 12 gates in each of rl2's two stages. */
-static const int table_gates[] = {CRN1998_M,  CRN1998_H,  CRN1998_J,  CRN1998_OA,
-                                  CRN1998_OI, CRN1998_UA, CRN1998_UI, CRN1998_XR,
-                                  CRN1998_XS, CRN1998_D,  CRN1998_F,  CRN1998_W};
-#define N_TABLE_GATES ((int)(sizeof table_gates / sizeof table_gates[0]))
-#define TABLE_NODE (4 * N_TABLE_GATES + N_TABLE_FACTORS)
+const int crn1998_table_gates[CRN1998_TABLE_GATES] = {
+    CRN1998_M,  CRN1998_H,  CRN1998_J, CRN1998_OA, CRN1998_OI, CRN1998_UA,
+    CRN1998_UI, CRN1998_XR, CRN1998_XS, CRN1998_D, CRN1998_F,  CRN1998_W};
 
 int crn1998_rate_table_build(crn1998_consts *k, const crn1998_params *p)
 {
     const long n = lround((CRN1998_TAU_SCAN_HI_MV - CRN1998_TAU_SCAN_LO_MV) /
                           CRN1998_TABLE_STEP_MV) + 1;
     const double dt = k->table_dt_ms;
-    double *t = malloc((size_t)n * TABLE_NODE * sizeof *t);
+    double *t = malloc((size_t)n * CRN1998_TABLE_NODE * sizeof *t);
     if (!t)
         return -1;
     crn1998_consts direct = *k;
@@ -431,19 +429,19 @@ int crn1998_rate_table_build(crn1998_consts *k, const crn1998_params *p)
     for (long i = 0; i < n; ++i) {
         crn1998_eval_out o;
         voltage_gates(p, &direct, CRN1998_TAU_SCAN_LO_MV + (double)i * CRN1998_TABLE_STEP_MV, &o);
-        double *node = t + i * TABLE_NODE;
-        for (int g = 0; g < N_TABLE_GATES; ++g) {
-            const double tau = o.tau_ms[GATE(table_gates[g])];
-            node[g] = o.inf[GATE(table_gates[g])];
-            node[N_TABLE_GATES + g] = tau;
-            node[2 * N_TABLE_GATES + g] = dt > 0.0 ? exp(-dt / tau) : -1.0;
-            node[3 * N_TABLE_GATES + g] = dt > 0.0 ? exp(-0.5 * dt / tau) : -1.0;
+        double *node = t + i * CRN1998_TABLE_NODE;
+        for (int g = 0; g < CRN1998_TABLE_GATES; ++g) {
+            const double tau = o.tau_ms[GATE(crn1998_table_gates[g])];
+            node[g] = o.inf[GATE(crn1998_table_gates[g])];
+            node[CRN1998_TABLE_GATES + g] = tau;
+            node[2 * CRN1998_TABLE_GATES + g] = dt > 0.0 ? exp(-dt / tau) : -1.0;
+            node[3 * CRN1998_TABLE_GATES + g] = dt > 0.0 ? exp(-0.5 * dt / tau) : -1.0;
         }
         voltage_factors_t f;
         voltage_factors(p, &direct, CRN1998_TAU_SCAN_LO_MV + (double)i * CRN1998_TABLE_STEP_MV, &f);
-        const double fv[N_TABLE_FACTORS] = {f.d_K1, f.d_Kr, f.e_mFV, f.d_NaK, f.e_gFV};
-        for (int q = 0; q < N_TABLE_FACTORS; ++q)
-            node[4 * N_TABLE_GATES + q] = fv[q];
+        const double fv[CRN1998_TABLE_FACTORS] = {f.d_K1, f.d_Kr, f.e_mFV, f.d_NaK, f.e_gFV};
+        for (int q = 0; q < CRN1998_TABLE_FACTORS; ++q)
+            node[4 * CRN1998_TABLE_GATES + q] = fv[q];
     }
     k->rate_table = t;
     k->rate_table_n = n;
@@ -470,27 +468,27 @@ static void table_gates_at(const crn1998_params *p, const crn1998_consts *k, dou
     }
     const long i = (long)x;
     const double w = x - (double)i;
-    const double *a = k->rate_table + i * TABLE_NODE;
-    const double *b = a + TABLE_NODE;
-    for (int g = 0; g < N_TABLE_GATES; ++g) {
-        const int G = GATE(table_gates[g]);
+    const double *a = k->rate_table + i * CRN1998_TABLE_NODE;
+    const double *b = a + CRN1998_TABLE_NODE;
+    for (int g = 0; g < CRN1998_TABLE_GATES; ++g) {
+        const int G = GATE(crn1998_table_gates[g]);
         out->inf[G] = a[g] + (b[g] - a[g]) * w;
-        const int tg = N_TABLE_GATES + g;
+        const int tg = CRN1998_TABLE_GATES + g;
         out->tau_ms[G] = a[tg] + (b[tg] - a[tg]) * w;
     }
     if (k->table_dt_ms > 0.0) {
         out->decay_dt_ms = k->table_dt_ms;
         for (int g = 0; g < CRN1998_N_GATES; ++g)
             out->decay_full[g] = out->decay_half[g] = -1.0; /* not tabulated: fCa, u, v */
-        for (int g = 0; g < N_TABLE_GATES; ++g) {
-            const int G = GATE(table_gates[g]), f = 2 * N_TABLE_GATES + g, hf = 3 * N_TABLE_GATES + g;
+        for (int g = 0; g < CRN1998_TABLE_GATES; ++g) {
+            const int G = GATE(crn1998_table_gates[g]), f = 2 * CRN1998_TABLE_GATES + g, hf = 3 * CRN1998_TABLE_GATES + g;
             out->decay_full[G] = a[f] + (b[f] - a[f]) * w;
             out->decay_half[G] = a[hf] + (b[hf] - a[hf]) * w;
         }
     }
-    double fv[N_TABLE_FACTORS];
-    for (int q = 0; q < N_TABLE_FACTORS; ++q) {
-        const int c = 4 * N_TABLE_GATES + q;
+    double fv[CRN1998_TABLE_FACTORS];
+    for (int q = 0; q < CRN1998_TABLE_FACTORS; ++q) {
+        const int c = 4 * CRN1998_TABLE_GATES + q;
         fv[q] = a[c] + (b[c] - a[c]) * w;
     }
     *vf = (voltage_factors_t){fv[0], fv[1], fv[2], fv[3], fv[4]};
@@ -887,4 +885,38 @@ void crn1998_kv_gates_at_rest(const crn1998_params *p, double y[CRN1998_N_STATES
     voltage_gates(p, &k, y[CRN1998_V], &o);
     for (int s = CRN1998_OA; s <= CRN1998_UI; ++s)
         y[s] = o.inf[GATE(s)];
+}
+
+int crn1998_simd_supported(void)
+{
+#if CRN1998_SIMD
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+    return 0;
+#endif
+}
+
+int crn1998_simd_applies(const crn1998_params *p, const crn1998_consts *k, double dt_ms)
+{
+    return p->scheme == CRN1998_SCHEME_RL2 && k->rate_table && k->table_dt_ms > 0.0 &&
+           dt_ms == k->table_dt_ms;
+}
+
+void crn1998_table_direct(const crn1998_params *p, const crn1998_consts *k, double V_mV,
+                          double h_ms, double inf[CRN1998_TABLE_GATES],
+                          double decay[CRN1998_TABLE_GATES],
+                          double factors[CRN1998_TABLE_FACTORS])
+{
+    crn1998_eval_out o;
+    voltage_gates(p, k, V_mV, &o);
+    for (int g = 0; g < CRN1998_TABLE_GATES; ++g) {
+        const int G = GATE(crn1998_table_gates[g]);
+        inf[g] = o.inf[G];
+        decay[g] = exp(-h_ms / o.tau_ms[G]); /* as advance() outside the table */
+    }
+    voltage_factors_t f;
+    voltage_factors(p, k, V_mV, &f);
+    const double fv[CRN1998_TABLE_FACTORS] = {f.d_K1, f.d_Kr, f.e_mFV, f.d_NaK, f.e_gFV};
+    for (int q = 0; q < CRN1998_TABLE_FACTORS; ++q)
+        factors[q] = fv[q];
 }

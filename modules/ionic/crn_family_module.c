@@ -4,6 +4,7 @@
  * crn1998_step (crn1998_model.c) and nothing else.
  */
 #include "crn_family_module.h"
+#include "crn1998_simd.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -42,6 +43,11 @@ typedef struct {
     double *Vm_mV;
     double *Cai_mM;
     double step_dt_ms;          /**< dt of the step being run */
+    int simd;                   /**< nonzero: steps that crn1998_simd_applies
+                                     to run crn1998_step4_rl2_table (the
+                                     `simd` parameter allows it, the
+                                     population has at least CRN1998_LANES
+                                     cells and the CPU has AVX2 and FMA) */
 } crn_family_instance;
 
 void crn_family_destroy(void *inst)
@@ -148,6 +154,16 @@ int crn_family_create(const cardem_module_ctx *ctx, const crn_family_setup *setu
         goto fail_nomem;
     if (in->n)
         memcpy(in->cells, ctx->cells, in->n * sizeof *in->cells);
+    /* Fewer cells than lanes would step padding for most of each vector:
+     * one cell (the pacing pipelines) keeps the scalar step, and its bits. */
+    in->simd = setup->simd && in->n >= CRN1998_LANES && crn1998_simd_supported();
+    host->log(ctx->hctx, CARDEM_LOG_DEBUG, "%s: %s", name,
+              !setup->simd                ? "scalar step (simd: off)"
+              : in->n < CRN1998_LANES     ? "scalar step (fewer cells than vector lanes)"
+              : !in->simd                 ? "scalar step (the CPU lacks AVX2 or FMA)"
+              : crn1998_simd_applies(&in->p, &in->k, ctx->dt_ms)
+                  ? "rl2 table step on 4 cells per AVX2 vector"
+                  : "scalar step (the vector step is rl2 with rates: table only)");
 
     /* States are set here, not in init, so that a restore done between
      * create and init (initial_state, checkpoint) is not overwritten. */
@@ -206,12 +222,73 @@ int crn_family_init(void *inst)
     return CARDEM_OK;
 }
 
+#if CRN1998_SIMD
+/* The vector body: population cells in groups of CRN1998_LANES aligned to
+ * the absolute index k (k / CRN1998_LANES). A whole group is stepped in
+ * place; one that the split cuts, or the population's last, partial
+ * group, goes through a lane buffer whose other lanes hold copies of a
+ * cell of this range, and only this range's cells are written back. Lanes
+ * are independent (crn1998_simd.h), so every cell gets the same bits on
+ * any split. */
+/* How far ahead (cells) the vector body prefetches each state array. */
+#define CRN1998_PREFETCH_CELLS 32
+
+static void crn_family_step_range_simd(crn_family_instance *in, size_t begin, size_t end)
+{
+    const double dt_ms = in->step_dt_ms;
+    const double *I_stim = in->I_stim_pA, *I_gap = in->I_gap_pA, *I_sac = in->I_sac_pA;
+    for (size_t g = begin - begin % CRN1998_LANES; g < end; g += CRN1998_LANES) {
+        const size_t lo = g < begin ? begin : g;
+        const size_t hi = g + CRN1998_LANES < end ? g + CRN1998_LANES : end;
+        const int whole = lo == g && hi == g + CRN1998_LANES;
+        double buf[CRN1998_N_STATES][CRN1998_LANES], *lanes[CRN1998_N_STATES];
+        double stim[CRN1998_LANES], gap[CRN1998_LANES], sac[CRN1998_LANES];
+        double dVdt[CRN1998_LANES];
+        size_t cell[CRN1998_LANES];
+        for (size_t l = 0; l < CRN1998_LANES; ++l) {
+            const size_t k = g + l >= lo && g + l < hi ? g + l : lo; /* pad with lo */
+            cell[l] = in->cells[k];
+            stim[l] = I_stim[cell[l]];
+            gap[l] = I_gap ? I_gap[cell[l]] : 0.0;
+            sac[l] = I_sac ? I_sac[cell[l]] : 0.0;
+            if (!whole)
+                for (int s = 0; s < CRN1998_N_STATES; ++s)
+                    buf[s][l] = in->y[s][k];
+        }
+        for (int s = 0; s < CRN1998_N_STATES; ++s) {
+            lanes[s] = whole ? in->y[s] : buf[s];
+            /* 21 streams are more than the hardware prefetcher follows:
+             * without this the loads of the states wait for memory
+             * (measured: 3/4 of the kernel's own time at 300 x 100) */
+            __builtin_prefetch(in->y[s] + g + CRN1998_PREFETCH_CELLS, 1);
+        }
+        crn1998_step4_rl2_table(&in->p, &in->k, lanes, whole ? g : 0, dt_ms, stim, gap, sac,
+                                dVdt);
+        for (size_t k = lo; k < hi; ++k) {
+            const size_t l = k - g;
+            if (!whole)
+                for (int s = 0; s < CRN1998_N_STATES; ++s)
+                    in->y[s][k] = buf[s][l];
+            in->dVdt[k] = dVdt[l];
+            in->Vm_mV[cell[l]] = in->y[CRN1998_V][k];
+            in->Cai_mM[cell[l]] = in->y[CRN1998_CAI][k];
+        }
+    }
+}
+#endif
+
 /* Body of the parallel loop: cells are independent, so any split of
  * [begin, end) gives the same bits. */
 static void crn_family_step_range(void *arg, size_t begin, size_t end)
 {
     crn_family_instance *in = arg;
     const double dt_ms = in->step_dt_ms;
+#if CRN1998_SIMD
+    if (in->simd && crn1998_simd_applies(&in->p, &in->k, dt_ms)) {
+        crn_family_step_range_simd(in, begin, end);
+        return;
+    }
+#endif
     const double *I_stim = in->I_stim_pA, *I_gap = in->I_gap_pA, *I_sac = in->I_sac_pA;
     for (size_t k = begin; k < end; ++k) {
         const size_t c = in->cells[k];

@@ -29,6 +29,10 @@ typedef struct {
                                   right-hand side at the start of the last
                                   step; overwritten every step, so restoring
                                   it changes nothing */
+    int simd;                /**< nonzero: the rl2 table step may run 4
+                                  cells per vector (crn1998_simd.h) when
+                                  the CPU has AVX2 and FMA; 0: always the
+                                  scalar crn1998_step_k */
 } crn_family_setup;
 
 /** Parameter declaration of the Nai/Ki clamp (crn1998_params.clamp_Nai_Ki),
@@ -59,6 +63,17 @@ typedef struct {
      "factors: direct formulas, or a table over -100..80 mV every 0.05 mV "    \
      "with linear interpolation (faster; its error is in docs/performance.md)", \
      "direct|table"}
+
+/** Parameter declaration of the vector step (crn_family_setup.simd),
+ *  shared by the CRN-family modules: off (the scalar step always) or auto
+ *  (4 cells per AVX2 vector for scheme rl2 with rates table, when the CPU
+ *  has AVX2 and FMA); `dflt` 0 or 1. */
+#define CRN_FAMILY_SIMD_PARAM(dflt)                                             \
+    {"simd", CARDEM_PARAM_CHOICE, (dflt), "1", 0.0, 1.0,                        \
+     "vector step: off (scalar, one cell at a time) or auto (rl2 with rates "  \
+     "table on 4 cells per AVX2 + FMA vector when the CPU has them; within "   \
+     "about 1e-10 of the scalar step, not bit-identical; docs/performance.md)", \
+     "off|auto"}
 
 /** The fields every CRN-family module declares (same table for all). */
 extern const cardem_field_decl crn_family_fields[6];

@@ -7,12 +7,12 @@ if(TARGET PkgConfig::CHECK)
   # The module source is compiled in too: its ops are driven by a fake host
   # and compared bit for bit with crn1998_step.
   add_executable(test_crn1998_reference test_crn1998_reference.c crn_reference.c
-    ${CRN1998_SOURCE_DIR}/crn1998_model.c
+    ${CRN1998_SOURCE_DIR}/crn1998_model.c ${CRN1998_SOURCE_DIR}/crn1998_simd.c
     ${CRN1998_SOURCE_DIR}/crn_family_module.c
     ${CRN1998_SOURCE_DIR}/courtemanche1998.c)
   target_include_directories(test_crn1998_reference PRIVATE
     ${PROJECT_SOURCE_DIR}/include ${CRN1998_SOURCE_DIR})
-  target_link_libraries(test_crn1998_reference PRIVATE PkgConfig::CHECK GSL::gsl m)
+  target_link_libraries(test_crn1998_reference PRIVATE PkgConfig::CHECK GSL::gsl m ${CRN1998_SIMD_LIBS})
   add_test(NAME crn1998_reference COMMAND test_crn1998_reference)
   # About 4 s in Release on one core; the GSL reference is most of it.
   set_tests_properties(crn1998_reference PROPERTIES TIMEOUT 300 LABELS "ionic")
@@ -20,27 +20,28 @@ endif()
 
 # Not a test: paces one cell (module step or GSL reference) and prints
 # biomarkers per beat and the final state.
-add_executable(crn1998_pace crn1998_pace.c crn_reference.c ${CRN1998_SOURCE_DIR}/crn1998_model.c)
+add_executable(crn1998_pace crn1998_pace.c crn_reference.c ${CRN1998_SOURCE_DIR}/crn1998_model.c
+  ${CRN1998_SOURCE_DIR}/crn1998_simd.c)
 target_include_directories(crn1998_pace PRIVATE ${CRN1998_SOURCE_DIR})
-target_link_libraries(crn1998_pace PRIVATE GSL::gsl m)
+target_link_libraries(crn1998_pace PRIVATE GSL::gsl m ${CRN1998_SIMD_LIBS})
 
 # Not a test: error and cost of the time-stepping schemes against the GSL
 # reference, for scripts/scheme_study.py (docs/performance.md).
 add_executable(crn_scheme_study crn_scheme_study.c crn_reference.c
-  ${CRN1998_SOURCE_DIR}/crn1998_model.c)
+  ${CRN1998_SOURCE_DIR}/crn1998_model.c ${CRN1998_SOURCE_DIR}/crn1998_simd.c)
 target_include_directories(crn_scheme_study PRIVATE ${CRN1998_SOURCE_DIR})
-target_link_libraries(crn_scheme_study PRIVATE GSL::gsl m)
+target_link_libraries(crn_scheme_study PRIVATE GSL::gsl m ${CRN1998_SIMD_LIBS})
 
 # colman2013: numerical stability (rapid pacing, S1-S2, singular points,
 # long run, dt refusal); compiles the module source like the test above.
 if(TARGET PkgConfig::CHECK)
   add_executable(test_colman2013 test_colman2013.c crn_reference.c
-    ${CRN1998_SOURCE_DIR}/crn1998_model.c
+    ${CRN1998_SOURCE_DIR}/crn1998_model.c ${CRN1998_SOURCE_DIR}/crn1998_simd.c
     ${CRN1998_SOURCE_DIR}/crn_family_module.c
     ${CRN1998_SOURCE_DIR}/colman2013.c)
   target_include_directories(test_colman2013 PRIVATE
     ${PROJECT_SOURCE_DIR}/include ${CRN1998_SOURCE_DIR})
-  target_link_libraries(test_colman2013 PRIVATE PkgConfig::CHECK GSL::gsl m)
+  target_link_libraries(test_colman2013 PRIVATE PkgConfig::CHECK GSL::gsl m ${CRN1998_SIMD_LIBS})
   add_test(NAME colman2013_stability COMMAND test_colman2013)
   set_tests_properties(colman2013_stability PROPERTIES TIMEOUT 300 LABELS "ionic")
 endif()
@@ -49,9 +50,9 @@ endif()
 # the GSL reference (docs/performance.md).
 if(TARGET PkgConfig::CHECK)
   add_executable(test_crn_schemes test_crn_schemes.c crn_reference.c
-    ${CRN1998_SOURCE_DIR}/crn1998_model.c)
+    ${CRN1998_SOURCE_DIR}/crn1998_model.c ${CRN1998_SOURCE_DIR}/crn1998_simd.c)
   target_include_directories(test_crn_schemes PRIVATE ${CRN1998_SOURCE_DIR})
-  target_link_libraries(test_crn_schemes PRIVATE PkgConfig::CHECK GSL::gsl m)
+  target_link_libraries(test_crn_schemes PRIVATE PkgConfig::CHECK GSL::gsl m ${CRN1998_SIMD_LIBS})
   add_test(NAME crn_schemes COMMAND test_crn_schemes)
   set_tests_properties(crn_schemes PROPERTIES TIMEOUT 300 LABELS "ionic")
 endif()

@@ -5,6 +5,7 @@
 #define _POSIX_C_SOURCE 200809L /* clock_gettime */
 
 #include "crn_reference.h"
+#include "crn1998_simd.h"
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_odeiv2.h>
@@ -85,31 +86,55 @@ static double thread_cpu_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-int crn_run_stepper(const crn1998_params *p, const double y0[CRN1998_N_STATES],
-                    double dt_ms, const crn_protocol *pr, crn_samples *last,
-                    double *vmax_beat, double *cpu_s)
+/* crn_run_stepper's loop; simd: every cell in CRN1998_LANES lanes of
+ * crn1998_step4_rl2_table, lane 0 sampled. */
+static int run_stepper(const crn1998_params *p, const double y0[CRN1998_N_STATES],
+                       double dt_ms, const crn_protocol *pr, crn_samples *last,
+                       double *vmax_beat, double *cpu_s, int simd)
 {
     const long steps_beat = lround(pr->bcl_ms / dt_ms);
     const long steps_stim = lround(pr->stim_ms / dt_ms);
     if (fabs(steps_beat * dt_ms - pr->bcl_ms) > 1e-9 ||
         fabs(steps_stim * dt_ms - pr->stim_ms) > 1e-9)
         return -2;
-    double y[CRN1998_N_STATES];
+    double y[CRN1998_N_STATES], y4[CRN1998_N_STATES][CRN1998_LANES];
+    double *lanes[CRN1998_N_STATES];
     memcpy(y, y0, sizeof y);
+    for (int s = 0; s < CRN1998_N_STATES; ++s) {
+        lanes[s] = y4[s];
+        for (int l = 0; l < CRN1998_LANES; ++l)
+            y4[s][l] = y0[s];
+    }
     crn1998_consts kc; /* once, as the modules do */
     crn1998_consts_init(&kc, p);
     kc.table_dt_ms = dt_ms; /* the table with its Rush-Larsen decays, as crn_family_module builds it */
     if (p->rate_table && crn1998_rate_table_build(&kc, p) != 0)
         return -3;
+    if (simd && !(crn1998_simd_supported() && crn1998_simd_applies(p, &kc, dt_ms))) {
+        crn1998_rate_table_free(&kc);
+        return -4;
+    }
+    const double zero[CRN1998_LANES] = {0.0};
     const double c0 = thread_cpu_s();
     int rc = 0;
     for (int k = 1; k <= pr->beats && rc == 0; ++k) {
         double vmax = -INFINITY;
         last->n = 0;
         for (long n = 0; n < steps_beat; ++n) {
-            const double V = y[CRN1998_V], Ca = y[CRN1998_CAI];
-            const double dV =
-                crn1998_step_k(p, &kc, y, dt_ms, n < steps_stim ? pr->stim_pA : 0.0, 0.0, 0.0);
+            const double I_stim_pA = n < steps_stim ? pr->stim_pA : 0.0;
+            double V, Ca, dV;
+            if (simd) {
+                const double stim[CRN1998_LANES] = {I_stim_pA, I_stim_pA, I_stim_pA, I_stim_pA};
+                double dV4[CRN1998_LANES];
+                V = y4[CRN1998_V][0];
+                Ca = y4[CRN1998_CAI][0];
+                crn1998_step4_rl2_table(p, &kc, lanes, 0, dt_ms, stim, zero, zero, dV4);
+                dV = dV4[0];
+            } else {
+                V = y[CRN1998_V];
+                Ca = y[CRN1998_CAI];
+                dV = crn1998_step_k(p, &kc, y, dt_ms, I_stim_pA, 0.0, 0.0);
+            }
             if (V > vmax) vmax = V;
             if (k == pr->beats && crn_samples_push(last, n * dt_ms, V, dV, Ca)) {
                 rc = -3;
@@ -118,11 +143,25 @@ int crn_run_stepper(const crn1998_params *p, const double y0[CRN1998_N_STATES],
         }
         if (vmax_beat) vmax_beat[k - 1] = vmax;
         for (int s = 0; s < CRN1998_N_STATES && rc == 0; ++s)
-            if (!isfinite(y[s])) rc = -1;
+            if (!isfinite(simd ? y4[s][0] : y[s])) rc = -1;
     }
     if (cpu_s) *cpu_s = thread_cpu_s() - c0;
     crn1998_rate_table_free(&kc);
     return rc;
+}
+
+int crn_run_stepper(const crn1998_params *p, const double y0[CRN1998_N_STATES],
+                    double dt_ms, const crn_protocol *pr, crn_samples *last,
+                    double *vmax_beat, double *cpu_s)
+{
+    return run_stepper(p, y0, dt_ms, pr, last, vmax_beat, cpu_s, 0);
+}
+
+int crn_run_stepper_simd(const crn1998_params *p, const double y0[CRN1998_N_STATES],
+                         double dt_ms, const crn_protocol *pr, crn_samples *last,
+                         double *vmax_beat, double *cpu_s)
+{
+    return run_stepper(p, y0, dt_ms, pr, last, vmax_beat, cpu_s, 1);
 }
 
 int crn_gsl_rhs(double t, const double y[], double dydt[], void *arg)

@@ -5,14 +5,17 @@
  * docs/performance.md; tests/ionic/test_crn_schemes.c asserts the default.
  *
  *   crn_scheme_study --model crn|colman|colman_af3 [--beats N] [--tol EPS]
- *                    [--schemes rush_larsen,euler,rl2,rl2+table] [--dts 0.001,...]
+ *                    [--schemes rush_larsen,euler,rl2,rl2+table,rl2+table+simd]
+ *                    [--dts 0.001,...]
  *
  * Protocol (crn_reference.h): from the module's initial state, N beats
  * (default 10) at 1 Hz, 2 nA for 2 ms; biomarkers of the last beat. Every
  * (scheme, dt) runs the kernel directly, also beyond the modules' dt
  * limits (the line says limit_ok=0 there), so the table can show what
  * the refusal prevents. "S+table": scheme S with the gate rate table
- * (modules' `rates: table`). Output: one `ref ...` line, then one `run ...`
+ * (modules' `rates: table`); "rl2+table+simd": that on four cells per AVX2
+ * vector (crn1998_step4_rl2_table, the modules' `simd: auto`; the cell in
+ * every lane, so ns_per_step is cpu_s / (4 steps), per cell). Output: one `ref ...` line, then one `run ...`
  * line per scheme and dt (key=value; cpu_s is the thread CPU time of the
  * stepping, ns_per_step = cpu_s / steps).
  */
@@ -20,6 +23,7 @@
 
 #include "colman_config.h"
 #include "crn1998_model.h"
+#include "crn1998_simd.h"
 #include "crn_reference.h"
 
 #include <math.h>
@@ -30,12 +34,14 @@
 
 static const char *const scheme_names[] = {"rush_larsen", "euler", "rl2"};
 
-/* "rl2" or "rl2+table" (the rate table, crn1998_rate_table_build). */
-static int scheme_index(const char *name, int *table)
+/* "rl2", "rl2+table" (the rate table, crn1998_rate_table_build) or
+ * "rl2+table+simd" (crn1998_step4_rl2_table). */
+static int scheme_index(const char *name, int *table, int *simd)
 {
     const char *plus = strchr(name, '+');
     const size_t len = plus ? (size_t)(plus - name) : strlen(name);
-    *table = plus && !strcmp(plus, "+table");
+    *simd = plus && !strcmp(plus, "+table+simd");
+    *table = plus && (*simd || !strcmp(plus, "+table"));
     if (plus && !*table) return -1;
     for (int i = 0; i < 3; ++i)
         if (strlen(scheme_names[i]) == len && !strncmp(scheme_names[i], name, len)) return i;
@@ -108,8 +114,8 @@ int main(int argc, char **argv)
     char list[256];
     snprintf(list, sizeof list, "%s", schemes);
     for (char *sn = strtok(list, ","); sn; sn = strtok(NULL, ",")) {
-        int table = 0;
-        const int sc = scheme_index(sn, &table);
+        int table = 0, simd = 0;
+        const int sc = scheme_index(sn, &table, &simd);
         if (sc < 0) { fprintf(stderr, "crn_scheme_study: unknown scheme %s\n", sn); return 2; }
         p.scheme = sc;
         p.rate_table = table;
@@ -121,9 +127,10 @@ int main(int argc, char **argv)
             d = *end ? end + 1 : end;
             double cpu = 0.0;
             w0 = wall_s();
-            const int rc = crn_run_stepper(&p, y0, dt, &pr, &s, vmax, &cpu);
+            const int rc = simd ? crn_run_stepper_simd(&p, y0, dt, &pr, &s, vmax, &cpu)
+                                : crn_run_stepper(&p, y0, dt, &pr, &s, vmax, &cpu);
             const double w = wall_s() - w0;
-            const long steps = lround(pr.beats * pr.bcl_ms / dt);
+            const long steps = lround(pr.beats * pr.bcl_ms / dt) * (simd ? CRN1998_LANES : 1);
             int fired = rc == 0;
             for (int k = 0; k < pr.beats && fired; ++k) fired = vmax[k] > 0.0;
             printf("run model=%s scheme=%s dt=%g limit_ok=%d finite=%d fired=%d steps=%ld "

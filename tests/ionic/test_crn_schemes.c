@@ -9,6 +9,7 @@
  */
 #include "colman_config.h"
 #include "crn1998_model.h"
+#include "crn1998_simd.h"
 #include "crn_reference.h"
 
 #include <check.h>
@@ -184,6 +185,141 @@ START_TEST(test_rate_table_biomarkers)
 }
 END_TEST
 
+/* The vector step (crn1998_step4_rl2_table, the modules' `simd: auto`)
+ * against the scalar one, both rl2 with the rate table at dt 0.02 ms:
+ * biomarkers of the 10th beat at 1 Hz. Not bit-identical (FMA, libmvec's
+ * exp and log); bounds 100-200x the largest differences measured on the
+ * development machine (AMD EPYC, Debian 12, gcc 12, glibc 2.36; printed
+ * by the test; docs/performance.md, "SIMD across cells"). */
+typedef struct {
+    const char *model;
+    double APD90_ms, V_max_mV, dVdt_max, Cai_peak_rel;
+} simd_bound;
+
+static const simd_bound simd_bounds[] = {
+    /* measured: APD90 -5.1e-12 ms, V_max +7.1e-15 mV, dV/dt max -2.3e-13
+     * mV/ms, peak Cai -5.0e-14 relative */
+    {"crn", 1e-9, 1e-11, 1e-10, 1e-11},
+    /* measured: -4.8e-13, +2.8e-14, +4.0e-13, -1.4e-14 */
+    {"colman", 1e-9, 1e-11, 1e-10, 1e-11},
+    /* measured: -5.7e-14, -1.4e-14, 0, -1.8e-15 */
+    {"colman_af3", 1e-9, 1e-11, 1e-10, 1e-11},
+};
+
+START_TEST(test_simd_biomarkers)
+{
+    if (!crn1998_simd_supported()) {
+        printf("simd: this CPU lacks AVX2 or FMA; the vector step is not run\n");
+        return;
+    }
+    const simd_bound *e = &simd_bounds[_i];
+    crn1998_params p;
+    double y0[CRN1998_N_STATES];
+    configure(e->model, &p, y0);
+    p.scheme = CRN1998_SCHEME_RL2;
+    p.rate_table = 1;
+    const crn_protocol pr = CRN_PROTOCOL_1HZ;
+    crn_samples s = {0};
+    ck_assert_int_eq(crn_run_stepper(&p, y0, DEFAULT_DT_MS, &pr, &s, NULL, NULL), 0);
+    const crn_biomarkers a = crn_beat_biomarkers(&s);
+    ck_assert_int_eq(crn_run_stepper_simd(&p, y0, DEFAULT_DT_MS, &pr, &s, NULL, NULL), 0);
+    const crn_biomarkers v = crn_beat_biomarkers(&s);
+    printf("simd vs scalar, %s rl2+table dt %g, beat %d: APD90 %+.2e ms, V_max %+.2e mV, "
+           "dV/dt max %+.2e mV/ms, peak Cai %+.2e (relative)\n",
+           e->model, DEFAULT_DT_MS, pr.beats, v.APD90 - a.APD90, v.V_max - a.V_max,
+           v.dVdt_max - a.dVdt_max, (v.Cai_peak - a.Cai_peak) / a.Cai_peak);
+    ck_assert_double_le(fabs(v.APD90 - a.APD90), e->APD90_ms);
+    ck_assert_double_le(fabs(v.V_max - a.V_max), e->V_max_mV);
+    ck_assert_double_le(fabs(v.dVdt_max - a.dVdt_max), e->dVdt_max);
+    ck_assert_double_le(fabs(v.Cai_peak - a.Cai_peak) / a.Cai_peak, e->Cai_peak_rel);
+    crn_samples_free(&s);
+}
+END_TEST
+
+/* One vector step against crn1998_step_k lane by lane, along a beat of
+ * the AF3 cell: lanes in the table, below and above it (the direct
+ * formulas), with different stimulus, gap and SAC currents; and the same
+ * cells in rotated lanes give the same bits (no lane sees another). */
+START_TEST(test_simd_step)
+{
+    if (!crn1998_simd_supported()) {
+        printf("simd: this CPU lacks AVX2 or FMA; the vector step is not run\n");
+        return;
+    }
+    crn1998_params p;
+    double y[CRN1998_N_STATES];
+    configure(_i ? "crn" : "colman_af3", &p, y);
+    p.scheme = CRN1998_SCHEME_RL2;
+    p.rate_table = 1;
+    p.clamp_Nai_Ki = _i; /* crn: dynamic Nai and Ki; AF3 clamped */
+    crn1998_consts k;
+    crn1998_consts_init(&k, &p);
+    k.table_dt_ms = DEFAULT_DT_MS;
+    ck_assert_int_eq(crn1998_rate_table_build(&k, &p), 0);
+    ck_assert(crn1998_simd_applies(&p, &k, DEFAULT_DT_MS));
+    ck_assert(!crn1998_simd_applies(&p, &k, 0.5 * DEFAULT_DT_MS));
+    const double V_lane[CRN1998_LANES] = {0.0, -130.0, 95.0, 0.0137}; /* lane 0: y's V */
+    const double stim[CRN1998_LANES] = {2000.0, 0.0, -300.0, 150.0};
+    const double gap[CRN1998_LANES] = {0.0, 1500.0, -800.0, 20.0};
+    const double sac[CRN1998_LANES] = {0.0, -40.0, 60.0, 5.0};
+    double worst[CRN1998_N_STATES + 1] = {0.0};
+    for (long n = 0; n < 50000; ++n) {
+        if (n % 250 == 0) {
+            double y4[CRN1998_N_STATES][CRN1998_LANES], r4[CRN1998_N_STATES][CRN1998_LANES];
+            double *lanes[CRN1998_N_STATES], *rot[CRN1998_N_STATES];
+            double ys[CRN1998_LANES][CRN1998_N_STATES], dV4[CRN1998_LANES], dVr[CRN1998_LANES];
+            double stim_r[CRN1998_LANES], gap_r[CRN1998_LANES], sac_r[CRN1998_LANES];
+            for (int l = 0; l < CRN1998_LANES; ++l) {
+                memcpy(ys[l], y, sizeof y);
+                if (l) ys[l][CRN1998_V] = V_lane[l] + (l == 3 ? y[CRN1998_V] : 0.0);
+                const int r = (l + 1) % CRN1998_LANES; /* lane l of the rotation holds cell r */
+                stim_r[l] = stim[r];
+                gap_r[l] = gap[r];
+                sac_r[l] = sac[r];
+            }
+            for (int st = 0; st < CRN1998_N_STATES; ++st) {
+                lanes[st] = y4[st];
+                rot[st] = r4[st];
+                for (int l = 0; l < CRN1998_LANES; ++l) {
+                    y4[st][l] = ys[l][st];
+                    r4[st][l] = ys[(l + 1) % CRN1998_LANES][st];
+                }
+            }
+            crn1998_step4_rl2_table(&p, &k, lanes, 0, DEFAULT_DT_MS, stim, gap, sac, dV4);
+            crn1998_step4_rl2_table(&p, &k, rot, 0, DEFAULT_DT_MS, stim_r, gap_r, sac_r, dVr);
+            for (int l = 0; l < CRN1998_LANES; ++l) {
+                const int r = (l + CRN1998_LANES - 1) % CRN1998_LANES; /* cell l's rotated lane */
+                const double dV =
+                    crn1998_step_k(&p, &k, ys[l], DEFAULT_DT_MS, stim[l], gap[l], sac[l]);
+                ck_assert(memcmp(&dV4[l], &dVr[r], sizeof dV) == 0);
+                const double e_dV = fabs(dV4[l] - dV) / fmax(fabs(dV), 1.0);
+                if (e_dV > worst[CRN1998_N_STATES]) worst[CRN1998_N_STATES] = e_dV;
+                for (int st = 0; st < CRN1998_N_STATES; ++st) {
+                    ck_assert(memcmp(&y4[st][l], &r4[st][r], sizeof(double)) == 0);
+                    /* relative, with a floor for states that pass through 0 */
+                    const double floor = st == CRN1998_V ? 1.0 : 1e-6;
+                    const double e_s =
+                        fabs(y4[st][l] - ys[l][st]) / fmax(fabs(ys[l][st]), floor);
+                    if (e_s > worst[st]) worst[st] = e_s;
+                }
+            }
+        }
+        crn1998_step_k(&p, &k, y, DEFAULT_DT_MS, n < 100 ? 2000.0 : 0.0, 0.0, 0.0);
+    }
+    double w = 0.0;
+    int at = 0;
+    for (int st = 0; st <= CRN1998_N_STATES; ++st)
+        if (worst[st] > w) { w = worst[st]; at = st; }
+    printf("simd step vs scalar step (%s, one step from 200 states of a beat, 4 lanes): "
+           "largest relative difference %.2e (%s), V %.2e, dV/dt %.2e\n",
+           _i ? "crn" : "colman_af3", w,
+           at == CRN1998_N_STATES ? "dV/dt" : crn1998_kv_state_name(p.kv_form, at),
+           worst[CRN1998_V], worst[CRN1998_N_STATES]);
+    ck_assert_double_le(w, 1e-12); /* measured: 6.6e-14 (AF3, xr), 7.4e-14 (crn, u) */
+    crn1998_rate_table_free(&k);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("crn_schemes");
@@ -193,6 +329,9 @@ int main(void)
                         (int)(sizeof rl2_bounds / sizeof rl2_bounds[0]));
     tcase_add_test(tc, test_rate_table);
     tcase_add_test(tc, test_rate_table_biomarkers);
+    tcase_add_loop_test(tc, test_simd_biomarkers, 0,
+                        (int)(sizeof simd_bounds / sizeof simd_bounds[0]));
+    tcase_add_loop_test(tc, test_simd_step, 0, 2);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
