@@ -1,6 +1,8 @@
 # gap_junction and static_grid against closed forms (the discrete cable),
-# conservation, D = 0, isolated cells, the stability bound, thread bit-identity.
-set(coupling_cases cable_along cable_across conservation d_zero isolated unstable threads plane_wave)
+# conservation, D = 0, isolated cells, the stability bound, thread bit-identity
+# (also of colman2013's vector step).
+set(coupling_cases cable_along cable_across conservation d_zero isolated unstable threads threads_simd
+    plane_wave)
 foreach(case ${coupling_cases})
   add_test(NAME coupling_${case}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_coupling.py ${case}

@@ -13,6 +13,8 @@ d_zero: D = 0 couples nothing: V_0 = I/g, the rest at rest.
 isolated: cells without neighbours (layout cells) run, I_gap = 0.
 unstable: dt above C_m / (D k_max) is refused: exit 2, one line naming the bound.
 threads: a CRN fibre tissue gives the same bits on 1 and 2 threads.
+threads_simd: so does colman2013's vector step (a split inside a group of
+  4); against simd: off within rounding; simd: fast is refused.
 plane_wave: colman2013 tissue, plane waves along and across: CV range, anisotropy.
 """
 import math
@@ -139,6 +141,46 @@ output: {file: unused.h5, snapshot_every_ms: 5, snapshot_fields: [Vm, I_gap]}
     print(f"threads: Vm snapshots and activation times bit-identical on 1 and 2 threads: {same}")
     assert same
     assert np.isfinite(res[0][1]).sum() > 0.5 * res[0][1].size  # the wave got somewhere
+elif case == "threads_simd":
+    # colman2013's vector step (simd: auto, 4 cells per AVX2 vector): 1230
+    # cells, so 2 threads split the population at cell 615, inside a group
+    # of 4; the cut group goes through a lane buffer, and every cell must
+    # keep its bits. Against simd: off the differences are rounding-sized
+    # (docs/performance.md, "SIMD across cells"); an unknown value is refused.
+    text = """
+tissue: {layout: fibres, cells_x: 41, cells_y: 30, seed: 5}
+time: {duration_ms: 20, dt_ms: 0.02}
+stages:
+  coupling: {module: gap_junction, D_nS: 600}
+  ionic: {module: colman2013}
+  mechanics: {module: static_grid}
+  analysis: {module: activation}
+stimuli:
+  - {name: s1, t_ms: 1, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [24, 30]}}
+output: {file: unused.h5, snapshot_every_ms: 1, snapshot_fields: [Vm], snapshot_precision: double}
+"""
+    res = {}
+    for simd, th in (("auto", "1"), ("auto", "2"), ("off", "1")):
+        out, _ = run(text, "--threads", th, "--set", "stages.ionic.simd=" + simd)
+        with h5py.File(out, "r") as f:
+            res[simd + th] = (f["/fields/Vm"][:], f["/analysis/activation/t_first_ms"][:])
+    (v1, a1), (v2, a2), (v0, a0) = res["auto1"], res["auto2"], res["off1"]
+    same = np.array_equal(v1, v2) and np.array_equal(a1, a2, equal_nan=True)
+    print(f"threads_simd: simd auto, Vm snapshots and activation times bit-identical on 1 and 2 threads: {same}")
+    assert same
+    assert np.isfinite(a1).sum() > 0.5 * a1.size  # the wave got somewhere
+    dv, da = np.max(np.abs(v1 - v0)), np.nanmax(np.abs(a1 - a0))
+    print(f"threads_simd: simd auto vs off, max |dVm| {dv:.2e} mV, max |d t_act| {da:.2e} ms")
+    assert np.array_equal(np.isnan(a1), np.isnan(a0))
+    assert dv < 1e-9 and da < 1e-9, (dv, da)  # measured 2.2e-13 mV, 8.9e-16 ms
+    with open("/proc/cpuinfo") as f:
+        flags = next((ln.split() for ln in f if ln.startswith("flags")), [])
+    if "avx2" in flags and "fma" in flags:
+        assert dv > 0.0, "simd auto gave the scalar bits: the vector step did not run"
+    _, r = run(text, "--set", "stages.ionic.simd=fast", expect=2)
+    msg = r.stderr.strip()
+    print("threads_simd: refused:", msg)
+    assert "simd" in msg and "off" in msg and "auto" in msg, msg
 elif case == "plane_wave":
     # The small E pipeline (colman2013 control, D = 600 nS, study layout),
     # from the model's own initial state so no paced file is needed: a
