@@ -67,12 +67,13 @@ typedef struct {
 /** Parameter declaration of the vector step (crn_family_setup.simd),
  *  shared by the CRN-family modules: off (the scalar step always) or auto
  *  (4 cells per AVX2 vector for scheme rl2 with rates table, when the CPU
- *  has AVX2 and FMA); `dflt` 0 or 1. */
+ *  has AVX2 and FMA and the population at least 4 cells); `dflt` 0 or 1. */
 #define CRN_FAMILY_SIMD_PARAM(dflt)                                             \
     {"simd", CARDEM_PARAM_CHOICE, (dflt), "1", 0.0, 1.0,                        \
      "vector step: off (scalar, one cell at a time) or auto (rl2 with rates "  \
-     "table on 4 cells per AVX2 + FMA vector when the CPU has them; within "   \
-     "about 1e-10 of the scalar step, not bit-identical; docs/performance.md)", \
+     "table on 4 cells per AVX2 + FMA vector when the CPU has them and the "   \
+     "population has at least 4 cells; not bit-identical to off, within "      \
+     "rounding, about 3x faster; docs/performance.md)",                        \
      "off|auto"}
 
 /** The fields every CRN-family module declares (same table for all). */

@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# run_simd_ab.sh — interleaved A/B benchmark (not a test) of colman2013's
+# vector step: the same binary with `simd: off` (scalar, one cell at a
+# time) and `simd: auto` (4 cells per AVX2 + FMA vector), alternating, on
+# the electrical-only scene pipelines/tissue/E.yaml (colman2013 control,
+# rl2, rate table; gap_junction, static_grid, activation; dt 0.02 ms).
+#
+#   bench/run_simd_ab.sh [--pairs N] [--threads 1,2] [--sizes 300x100:20,1200x400:4]
+#
+#   --pairs N    off/auto pairs per size and thread count (default 3)
+#   --threads L  thread counts (default 1,2; OMP_WAIT_POLICY=PASSIVE is
+#                exported, as for any shared machine)
+#   --sizes L    NXxNY:MS, simulated ms per run (default 300x100 for 20 ms
+#                and the full 1200 x 400 for 4 ms); the stimulus regions
+#                move with the size as in bench/run_tissue_bench.sh; no
+#                probes, no snapshots
+#
+# One line per run (size, threads, simd, pair, cardem's cell-steps/s, and
+# the module's own ns per cell-step from /meta/modules/ionic:colman2013),
+# then per size and thread count the median of each side and their ratio.
+# Only pairs of the same run compare: the machine's speed drifts by 1.5x
+# from minute to minute. Needs out/states/colman2013_control.h5
+# (bash scripts/make-initial-states.sh) and a built tree ($CARDEM_BUILD,
+# default build/).
+set -euo pipefail
+
+PAIRS=3
+THREADS=1,2
+SIZES=300x100:20,1200x400:4
+while [ $# -gt 0 ]; do
+    case "$1" in
+    --pairs) PAIRS=$2; shift 2 ;;
+    --threads) THREADS=$2; shift 2 ;;
+    --sizes) SIZES=$2; shift 2 ;;
+    -h | --help) sed -n '2,25p' "$0"; exit 0 ;;
+    *) echo "run_simd_ab.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
+    esac
+done
+
+SRC=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BUILD=${CARDEM_BUILD:-$SRC/build}
+CARDEM=$BUILD/bin/cardem
+PY=/usr/bin/python3
+[ -x "$CARDEM" ] || { echo "run_simd_ab.sh: $CARDEM is missing (build first)" >&2; exit 2; }
+[ -f "$SRC/out/states/colman2013_control.h5" ] || {
+    echo "run_simd_ab.sh: out/states/colman2013_control.h5 is missing (bash scripts/make-initial-states.sh)" >&2
+    exit 2
+}
+export OMP_WAIT_POLICY=PASSIVE
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+cd "$SRC" # E.yaml's initial_state is relative to the source tree
+
+RESULTS=$TMP/results.txt
+echo "size threads simd pair cell_steps_per_s module_ns_per_cell_step" | tee "$RESULTS"
+for size in ${SIZES//,/ }; do
+    nx=${size%%x*} rest=${size#*x}
+    ny=${rest%%:*} ms=${rest#*:}
+    for th in ${THREADS//,/ }; do
+        for pair in $(seq 1 "$PAIRS"); do
+            for simd in off auto; do
+                out=$TMP/run.h5
+                line=$("$CARDEM" run pipelines/tissue/E.yaml --threads "$th" --output "$out" \
+                    --set "time.duration_ms=$ms" --set "tissue.cells_x=$nx" --set "tissue.cells_y=$ny" \
+                    --set "stimuli.0.region.y_cells=[$((ny - 15)), $ny]" \
+                    --set "stimuli.1.region.x_cells=[0, $((nx / 2))]" \
+                    --set "stimuli.1.region.y_cells=[0, $((ny / 2))]" \
+                    --set "probes=[]" --set output.snapshot_every_ms=0 --set output.snapshot_fields=~ \
+                    --set "stages.ionic.simd=$simd" 2>&1 | grep 'cell-steps/s')
+                rate=$(sed -E 's/.*\(([0-9.e+]+) cell-steps\/s.*/\1/' <<<"$line")
+                ns=$("$PY" -c "import h5py,sys; print('%.1f' % h5py.File(sys.argv[1],'r')['/meta/modules/ionic:colman2013'].attrs['ns_per_cell_step'])" "$out")
+                echo "${nx}x${ny} $th $simd $pair $rate $ns" | tee -a "$RESULTS"
+            done
+        done
+    done
+done
+"$PY" - "$RESULTS" <<'EOF'
+import statistics, sys
+rows = [l.split() for l in open(sys.argv[1]).read().splitlines()[1:]]
+print("\n| size | threads | module ns/cell-step, off (median) | auto | off / auto | per pair "
+      "| cardem cell-steps/s, off | auto |")
+print("|---|---:|---:|---:|---:|---|---:|---:|")
+for key in dict.fromkeys((r[0], r[1]) for r in rows):
+    side = {m: [r for r in rows if (r[0], r[1]) == key and r[2] == m] for m in ("off", "auto")}
+    ns = {m: statistics.median(float(r[5]) for r in side[m]) for m in side}
+    cs = {m: statistics.median(float(r[4]) for r in side[m]) for m in side}
+    pairs = ", ".join(f"{float(a[5]) / float(b[5]):.2f}" for a, b in zip(side["off"], side["auto"]))
+    print(f"| {key[0]} | {key[1]} | {ns['off']:.0f} | {ns['auto']:.0f} | {ns['off'] / ns['auto']:.2f} "
+          f"| {pairs} | {cs['off']:.3g} | {cs['auto']:.3g} |")
+EOF
