@@ -1,7 +1,9 @@
 /*
  * crn_family_module.c — module-ABI operations shared by the CRN-family
  * ionic modules; see crn_family_module.h. The per-cell arithmetic is
- * crn1998_step (crn1998_model.c) and nothing else.
+ * crn1998_step_k (crn1998_model.c), or its rl2 table step on 4 cells at
+ * once, crn1998_step4_rl2_table (crn1998_simd.c, `simd: auto`), and
+ * nothing else.
  */
 #include "crn_family_module.h"
 #include "crn1998_simd.h"
@@ -157,7 +159,7 @@ int crn_family_create(const cardem_module_ctx *ctx, const crn_family_setup *setu
     /* Fewer cells than lanes would step padding for most of each vector:
      * one cell (the pacing pipelines) keeps the scalar step, and its bits. */
     in->simd = setup->simd && in->n >= CRN1998_LANES && crn1998_simd_supported();
-    host->log(ctx->hctx, CARDEM_LOG_DEBUG, "%s: %s", name,
+    host->log(ctx->hctx, CARDEM_LOG_DEBUG, "%s",
               !setup->simd                ? "scalar step (simd: off)"
               : in->n < CRN1998_LANES     ? "scalar step (fewer cells than vector lanes)"
               : !in->simd                 ? "scalar step (the CPU lacks AVX2 or FMA)"
@@ -223,6 +225,9 @@ int crn_family_init(void *inst)
 }
 
 #if CRN1998_SIMD
+/* How far ahead (cells) the vector body prefetches each state array. */
+#define CRN1998_PREFETCH_CELLS 32
+
 /* The vector body: population cells in groups of CRN1998_LANES aligned to
  * the absolute index k (k / CRN1998_LANES). A whole group is stepped in
  * place; one that the split cuts, or the population's last, partial
@@ -230,9 +235,6 @@ int crn_family_init(void *inst)
  * cell of this range, and only this range's cells are written back. Lanes
  * are independent (crn1998_simd.h), so every cell gets the same bits on
  * any split. */
-/* How far ahead (cells) the vector body prefetches each state array. */
-#define CRN1998_PREFETCH_CELLS 32
-
 static void crn_family_step_range_simd(crn_family_instance *in, size_t begin, size_t end)
 {
     const double dt_ms = in->step_dt_ms;
@@ -255,12 +257,14 @@ static void crn_family_step_range_simd(crn_family_instance *in, size_t begin, si
                 for (int s = 0; s < CRN1998_N_STATES; ++s)
                     buf[s][l] = in->y[s][k];
         }
+        const int prefetch = g + CRN1998_PREFETCH_CELLS < in->n;
         for (int s = 0; s < CRN1998_N_STATES; ++s) {
             lanes[s] = whole ? in->y[s] : buf[s];
             /* 21 streams are more than the hardware prefetcher follows:
              * without this the loads of the states wait for memory
              * (measured: 3/4 of the kernel's own time at 300 x 100) */
-            __builtin_prefetch(in->y[s] + g + CRN1998_PREFETCH_CELLS, 1);
+            if (prefetch)
+                __builtin_prefetch(in->y[s] + g + CRN1998_PREFETCH_CELLS, 1);
         }
         crn1998_step4_rl2_table(&in->p, &in->k, lanes, whole ? g : 0, dt_ms, stim, gap, sac,
                                 dVdt);

@@ -91,7 +91,8 @@ int crn_family_create(const cardem_module_ctx *ctx, const crn_family_setup *setu
 double crn_family_dt_max_ms(const crn_family_setup *setup, char *why, size_t n);
 /** init: bind the fields and write Vm and Cai. */
 int crn_family_init(void *inst);
-/** step: crn1998_step on every cell of the population, in parallel. */
+/** step: crn1998_step on every cell of the population, in parallel (4
+ *  cells per vector, crn1998_step4_rl2_table, where `simd` allows it). */
 int crn_family_step(void *inst, double t_ms, double dt_ms);
 /** states: the 21 model states (names for the setup's Ito/IKur form), then
  *  "dVdt" when published. */
