@@ -237,9 +237,10 @@ START_TEST(test_simd_biomarkers)
 END_TEST
 
 /* One vector step against crn1998_step_k lane by lane, along a beat of
- * the AF3 cell: lanes in the table, below and above it (the direct
- * formulas), with different stimulus, gap and SAC currents; and the same
- * cells in rotated lanes give the same bits (no lane sees another). */
+ * the AF3 and the CRN cell (the kernel options of each below): lanes in
+ * the table, below and above it (the direct formulas), with different
+ * stimulus, gap and SAC currents; and the same cells in rotated lanes
+ * give the same bits (no lane sees another). */
 START_TEST(test_simd_step)
 {
     if (!crn1998_simd_supported()) {
@@ -251,7 +252,12 @@ START_TEST(test_simd_step)
     configure(_i ? "crn" : "colman_af3", &p, y);
     p.scheme = CRN1998_SCHEME_RL2;
     p.rate_table = 1;
-    p.clamp_Nai_Ki = _i; /* crn: dynamic Nai and Ki; AF3 clamped */
+    /* AF3: Nai/Ki clamped, Ca2+ stepped through its totals, the stimulus
+     * carries K+ (the module's defaults); crn: dynamic Nai and Ki, plain
+     * forward Euler on free Ca2+, a stimulus that moves no ion */
+    p.clamp_Nai_Ki = !_i;
+    p.step_ca_totals = !_i;
+    p.stim_carries_K = !_i;
     crn1998_consts k;
     crn1998_consts_init(&k, &p);
     k.table_dt_ms = DEFAULT_DT_MS;
@@ -315,7 +321,7 @@ START_TEST(test_simd_step)
            _i ? "crn" : "colman_af3", w,
            at == CRN1998_N_STATES ? "dV/dt" : crn1998_kv_state_name(p.kv_form, at),
            worst[CRN1998_V], worst[CRN1998_N_STATES]);
-    ck_assert_double_le(w, 1e-12); /* measured: 6.6e-14 (AF3, xr), 7.4e-14 (crn, u) */
+    ck_assert_double_le(w, 1e-12); /* measured: 6.5e-14 (AF3, xr), 5.7e-14 (crn, u) */
     crn1998_rate_table_free(&k);
 }
 END_TEST
