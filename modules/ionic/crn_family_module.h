@@ -29,6 +29,10 @@ typedef struct {
                                   right-hand side at the start of the last
                                   step; overwritten every step, so restoring
                                   it changes nothing */
+    int simd;                /**< nonzero: the rl2 table step may run 4
+                                  cells per vector (crn1998_simd.h) when
+                                  the CPU has AVX2 and FMA; 0: always the
+                                  scalar crn1998_step_k */
 } crn_family_setup;
 
 /** Parameter declaration of the Nai/Ki clamp (crn1998_params.clamp_Nai_Ki),
@@ -60,6 +64,18 @@ typedef struct {
      "with linear interpolation (faster; its error is in docs/performance.md)", \
      "direct|table"}
 
+/** Parameter declaration of the vector step (crn_family_setup.simd),
+ *  shared by the CRN-family modules: off (the scalar step always) or auto
+ *  (4 cells per AVX2 vector for scheme rl2 with rates table, when the CPU
+ *  has AVX2 and FMA and the population at least 4 cells); `dflt` 0 or 1. */
+#define CRN_FAMILY_SIMD_PARAM(dflt)                                             \
+    {"simd", CARDEM_PARAM_CHOICE, (dflt), "1", 0.0, 1.0,                        \
+     "vector step: off (scalar, one cell at a time) or auto (rl2 with rates "  \
+     "table on 4 cells per AVX2 + FMA vector when the CPU has them and the "   \
+     "population has at least 4 cells; not bit-identical to off, within "      \
+     "rounding, about 3x faster; docs/performance.md)",                        \
+     "off|auto"}
+
 /** The fields every CRN-family module declares (same table for all). */
 extern const cardem_field_decl crn_family_fields[6];
 
@@ -75,7 +91,8 @@ int crn_family_create(const cardem_module_ctx *ctx, const crn_family_setup *setu
 double crn_family_dt_max_ms(const crn_family_setup *setup, char *why, size_t n);
 /** init: bind the fields and write Vm and Cai. */
 int crn_family_init(void *inst);
-/** step: crn1998_step on every cell of the population, in parallel. */
+/** step: crn1998_step on every cell of the population, in parallel (4
+ *  cells per vector, crn1998_step4_rl2_table, where `simd` allows it). */
 int crn_family_step(void *inst, double t_ms, double dt_ms);
 /** states: the 21 model states (names for the setup's Ito/IKur form), then
  *  "dVdt" when published. */
