@@ -241,6 +241,12 @@ static int cmd_run(const cdm_modpath *mp, const cli_args *a, const char *path)
         sa.sa_handler = on_signal;
         sigaction(SIGINT, &sa, NULL);
         sigaction(SIGTERM, &sa, NULL);
+        /* A reader of stdout/stderr that has gone (`| head`, a killed
+         * parent) must not kill the run before its output file is
+         * finished: the summary line is written before the analyses'
+         * results, so SIGPIPE lost them. Writes to a closed pipe now fail
+         * with EPIPE and the run goes on. */
+        signal(SIGPIPE, SIG_IGN);
         rc = cdm_sim_run(sim, &err);
         ran = 1;
         if (cdm_sim_output_path(sim) && (rc == 0 || cdm_sim_steps_done(sim) > 0))

@@ -254,6 +254,33 @@ PY
   [ ! -e "$tmp/x.h5" ] || fail "refused restore created output"
   echo "ok: another minor version restores, another major is refused: $(cat "$tmp/err")"
   ;;
+broken_pipe)
+  # The reader of cardem's stderr is gone before the run ends (a killed
+  # parent, `| head`): the run still finishes its output file, analyses
+  # included, and exits 0 (it was killed by SIGPIPE before /analysis was written).
+  cat > "$tmp/p.yaml" <<YAML
+tissue: {layout: fibres, cells_x: 12, cells_y: 10, seed: 1}
+time: {duration_ms: 30, dt_ms: 0.02}
+stages:
+  coupling: {module: gap_junction, D_nS: 600}
+  ionic: {module: courtemanche1998}
+  mechanics: {module: static_grid}
+  analysis: {module: activation}
+stimuli:
+  - {name: s1, t_ms: 1, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [0, 10]}}
+output: {file: $tmp/out.h5}
+YAML
+  "$cardem" run "$tmp/p.yaml" 2>&1 | true
+  rc=${PIPESTATUS[0]}
+  [ "$rc" -eq 0 ] || fail "exit status $rc with the reader of stderr gone, expected 0"
+  "$py" -c "
+import h5py, numpy as np
+f = h5py.File('$tmp/out.h5', 'r')
+t = f['analysis/activation/t_first_ms'][:]
+assert t.size == 120 and np.all(np.isfinite(t)), t
+print('ok: stderr reader gone, the run finished its file: %d activation times' % t.size)
+" || fail "output file incomplete"
+  ;;
 sigint)
   cat > "$tmp/long.yaml" <<YAML
 tissue: {layout: cells, count: 2000}
