@@ -2,11 +2,13 @@
 # Install the Debian packages cardem needs, only those missing.
 # Usage: bash scripts/deps.sh [--test]   (as root, or with sudo available)
 #   --test  also what only the tests use: ParaView's pvpython, which opens the
-#           XDMF sidecars in ctest scripts_figures (about 440 MB, 2 min)
+#           XDMF sidecars in ctest scripts_figures (about 440 MB, 2 min), and
+#           LAMMPS's lmp, the peer code of ctest dem_vs_lammps (22 s here;
+#           without it that test skips)
 set -euo pipefail
 pkgs=(gcc make cmake pkg-config libyaml-dev libgsl-dev libhdf5-dev check
       python3 python3-numpy python3-h5py python3-matplotlib python3-scipy python3-yaml git)
-[ "${1:-}" = "--test" ] && pkgs+=(paraview python3-paraview)
+[ "${1:-}" = "--test" ] && pkgs+=(paraview python3-paraview lammps)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
