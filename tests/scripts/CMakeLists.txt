@@ -17,3 +17,6 @@ set_tests_properties(scripts_figures PROPERTIES TIMEOUT 120 LABELS "scripts" ENV
 # four_cases.py (the four-case table and figures, --read and --dry-run) on synthetic outputs of the four cases
 add_test(NAME scripts_four_cases COMMAND ${CARDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_four_cases.py $<TARGET_FILE:cardem-psd>)
 set_tests_properties(scripts_four_cases PROPERTIES TIMEOUT 300 LABELS "scripts" ENVIRONMENT "${CARDEM_TEST_ENV}")
+# join_segments.py: a run made in three restored segments, joined, against the same run made at once (real cardem runs)
+add_test(NAME scripts_join_segments COMMAND ${CARDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_join_segments.py $<TARGET_FILE:cardem>)
+set_tests_properties(scripts_join_segments PROPERTIES TIMEOUT 120 LABELS "scripts" ENVIRONMENT "${CARDEM_TEST_ENV}")
