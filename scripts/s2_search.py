@@ -21,9 +21,14 @@ and is classified from /analysis/activation (classify(); thresholds below):
   transient_reentry  >= --reentry-cells (5) cells activate twice, >= --reentry-gap
                      (50) ms apart, but the last activation anywhere is earlier than
                      --active-window (50) ms before the end
-  sustained_spiral   re-activation and an activation within the last --active-window ms
-  unresolved         the wave escaped, nothing re-activated, still active at the end:
-                     the observation is too short (counted as not a spiral)
+  sustained_spiral   re-activation, >= --reentry-cells cells activated at least 1 +
+                     --spiral-turns (2) times (two re-entries: one loop that is still
+                     running is not yet a spiral) and an activation within the last
+                     --active-window ms
+  unresolved         the wave escaped and is still active at the end, but nothing
+                     re-activated or fewer cells than that re-entered twice: the
+                     observation is too short (counted as not a spiral; lengthen
+                     --observe)
 
 Search: coarse scan t-min, t-min+step, ... <= t-max (stops at the first
 spiral unless --full-scan), then bisection between the last non-spiral and
@@ -52,7 +57,7 @@ from tissue_io import (Parser, UserError, apply_set, centres, cli, end_time_ms, 
 CLASSES = ("block", "single_wave", "transient_reentry", "sustained_spiral", "unresolved")
 
 DEFAULT_RULES = {"s2_fraction": 0.5, "near_fibres": 10, "near_rows": 3, "escape_cells": 10,
-                 "reentry_cells": 5, "reentry_gap_ms": 50.0, "active_window_ms": 50.0}
+                 "reentry_cells": 5, "reentry_gap_ms": 50.0, "active_window_ms": 50.0, "spiral_turns": 2}
 
 
 # ---- classification (no cardem needed) ---------------------------------------
@@ -81,6 +86,7 @@ def classify(T, act, s2_mask, t_end, rules=None):
     n_out = int(outside.sum())
     with np.errstate(invalid="ignore"):
         reac = on & (cnt >= 2) & (tl - tf >= r["reentry_gap_ms"])
+        turned = reac & (cnt >= 1 + r["spiral_turns"])
     last = float(np.nanmax(tl[on])) if on.any() else float("nan")
     facts = {
         "s2_cells": int(s2_mask.sum()),
@@ -89,6 +95,7 @@ def classify(T, act, s2_mask, t_end, rules=None):
         "escaped_cells": int((on & outside).sum()),
         "outside_cells": n_out,
         "reactivated_cells": int(reac.sum()),
+        "cells_reentered_twice": int(turned.sum()),
         "max_count": int(np.nanmax(cnt)) if cnt.size else 0,
         "last_activation_ms": last,
         "t_end_ms": float(t_end),
@@ -99,7 +106,10 @@ def classify(T, act, s2_mask, t_end, rules=None):
     if facts["s2_activated_fraction"] < r["s2_fraction"] or not escaped:
         cls = "block"
     elif facts["reactivated_cells"] >= r["reentry_cells"]:
-        cls = "sustained_spiral" if active_end else "transient_reentry"
+        if not active_end:
+            cls = "transient_reentry"
+        else:  # a full-size control E loop was still running 150 ms after S2 and died at 165 ms
+            cls = "sustained_spiral" if facts["cells_reentered_twice"] >= r["reentry_cells"] else "unresolved"
     else:
         cls = "unresolved" if active_end else "single_wave"
     return cls, facts
@@ -299,6 +309,7 @@ RULE_ARGS = [
     ("--reentry-cells", "reentry_cells", int, "re-activated cells that make re-entry"),
     ("--reentry-gap", "reentry_gap_ms", float, "ms between first and last activation of a re-activated cell"),
     ("--active-window", "active_window_ms", float, "still active if anything activates this many ms before the end"),
+    ("--spiral-turns", "spiral_turns", int, "re-entries (activations after the first) a spiral's cells must show"),
 ]
 
 

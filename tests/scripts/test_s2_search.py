@@ -30,6 +30,15 @@ for kind, cls in want.items():
     tf, tl, cnt = synth.s2_activation(T, s2, T_S2, T_END, kind)
     got, facts = s2_search.classify(T, {"t_first_ms": tf, "t_last_ms": tl, "count": cnt}, s2, T_END)
     assert got == cls, (kind, got, facts)
+# One re-entrant loop still running at the end (cells activated twice, none three times) is not yet a spiral;
+# --spiral-turns 1 takes it for one.
+tf, tl, cnt = synth.s2_activation(T, s2, T_S2, T_END, "transient_reentry")
+late = cnt >= 2
+tl[late] = T_END - 5.0
+act = {"t_first_ms": tf, "t_last_ms": tl, "count": cnt}
+got, facts = s2_search.classify(T, act, s2, T_END)
+assert got == "unresolved" and facts["reactivated_cells"] > 5 and facts["cells_reentered_twice"] == 0, (got, facts)
+assert s2_search.classify(T, act, s2, T_END, {"spiral_turns": 1})[0] == "sustained_spiral"
 
 # 2. --classify on files whose /meta/pipeline_text names the S2 region.
 pipe = f"""tissue: {{layout: fibres, cells_x: {nx}, cells_y: {ny}}}
