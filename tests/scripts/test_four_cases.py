@@ -89,6 +89,8 @@ def make(case, c, directory=D):
     # s2_activation counts a pass every 180 ms; in these short runs a cell whose
     # last activation is >= 50 ms after its first has fired at least twice
     cnt = np.where(tl - tf >= 50, np.maximum(cnt, 2), cnt)
+    if c["cls"] == "sustained_spiral":  # the rotor passes once per period (the probes' slower one, below)
+        cnt = np.maximum(cnt, 1 + np.floor((tl - tf) / c["per"][1]))
     if c["centre"] is None:
         vm = synth.plane_wave_vm(T, TIMES, -90.0, 0.5, 200.0)
     else:
