@@ -16,11 +16,15 @@ ones. OUT.h5 holds the whole run as one uninterrupted run would write it:
   /tissue/*, /meta/*       the first segment's, with /meta duration_ms of
                            the last and /meta/joined_from listing the parts
 
+A segment that was stopped after its last checkpoint overlaps the next one,
+restored from that checkpoint: it is cut where the next one starts.
+
 Checks (a clear one-line error and exit 2, nothing written): every file is a
 cardem output of the same cells and dt; each segment starts where the one
-before ended (its first time equals the previous last time, to dt / 2),
-and its joint samples are bit for bit the previous file's last ones, so
-that a segment from another run, or a gap, cannot slip in. OUT.h5 is
+before ended, or inside it at one of its sample times (to dt / 2), or at
+most one sampling interval after it; the joint sample is bit for bit the
+previous file's at that time, so that a segment from another run, or a
+gap, cannot slip in. OUT.h5 is
 written beside itself as OUT.h5.tmp and moved into place at the end; an
 existing OUT.h5 is kept unless --force.
 """
@@ -56,33 +60,38 @@ def series(f, group):
 
 
 def check_chain(prev, cur, what, half_dt):
-    """cur's series in `what` continue prev's: same names; the number of cur's
-    leading samples to skip: 1 when it starts with prev's last time (then
-    that sample must be prev's bit for bit), 0 when it starts later by at
-    most one sampling interval of prev."""
+    """How cur's series in `what` continue prev's: (stop, start), keep prev's
+    samples [0, stop) and cur's [start, ...). cur starts
+      at prev's last time: (len, 1), that sample bit for bit prev's;
+      later, by at most one of prev's sampling intervals: (len, 0);
+      inside prev, at one of its sample times (prev was stopped after the
+      checkpoint cur was restored from): (i, 0), prev's sample i bit for
+      bit cur's first."""
     pf, pname = prev
     cf, cname = cur
     a, b = series(pf, what), series(cf, what)
     if set(a) != set(b):
         raise UserError(f"{cname}: {what} holds {sorted(b)}, {pname} {sorted(a)}; not segments of one run")
     if not a:
-        return 0
-    ta = a["time_ms"]
-    t_end, t0 = ta[-1], b["time_ms"][0]
-    interval = ta[-1] - ta[-2] if ta.shape[0] > 1 else 0.0
+        return 0, 0
+    ta = a["time_ms"][:]
+    n, t_end, t0 = ta.shape[0], ta[-1], b["time_ms"][0]
+    interval = ta[-1] - ta[-2] if n > 1 else 0.0
     if t0 > t_end + half_dt and t0 <= t_end + interval + half_dt:
-        return 0
-    if abs(t0 - t_end) > half_dt:
-        raise UserError(f"{cname}: {what} starts at {t0:g} ms, {pname} ends at {t_end:g} ms; "
+        return n, 0
+    hit = np.nonzero(np.abs(ta - t0) <= half_dt)[0]
+    if not hit.size:
+        raise UserError(f"{cname}: {what} starts at {t0:g} ms, {pname} spans {ta[0]:g}-{t_end:g} ms; "
                         f"give the segments in order, without gaps or overlaps")
+    i = int(hit[-1])
     for k in a:
         if k == "time_ms":
             continue
-        x, y = a[k][-1], b[k][0]
+        x, y = a[k][i], b[k][0]
         if np.asarray(x).tobytes() != np.asarray(y).tobytes():
-            raise UserError(f"{cname}: {what}/{k} at {t0:g} ms differs from {pname}'s last sample; "
+            raise UserError(f"{cname}: {what}/{k} at {t0:g} ms differs from {pname}'s sample there; "
                             f"it was not restored from that segment's checkpoint")
-    return 1  # the joint sample, to skip
+    return (n, 1) if i == n - 1 else (i, 0)
 
 
 def copy_attrs(src, dst):
@@ -105,16 +114,17 @@ def create_like(out, name, d, n):
     return o
 
 
-def join_series(out, files, what, skips):
+def join_series(out, files, what, spans):
+    """Concatenate each series of `what` over files, file f's samples spans[f] = [start, stop)."""
     first = series(files[0], what)
     for k, d0 in first.items():
         parts = [series(f, what)[k] for f in files]
-        n = sum(p.shape[0] - s for p, s in zip(parts, skips))
+        n = sum(stop - start for start, stop in spans)
         o = create_like(out, f"{what}/{k}", d0, n)
         at = 0
-        for p, s in zip(parts, skips):
-            for i in range(s, p.shape[0], BLOCK):
-                j = min(i + BLOCK, p.shape[0])
+        for p, (start, stop) in zip(parts, spans):
+            for i in range(start, stop, BLOCK):
+                j = min(i + BLOCK, stop)
                 o[at:at + j - i] = p[i:j]
                 at += j - i
         assert at == n
@@ -142,11 +152,15 @@ def main(argv):
     groups = ["probes/" + k for k in files[0].get("probes", {})]
     if not a.no_fields:
         groups.append("fields")
-    skips = {g: [0] for g in groups}
-    for i in range(1, len(files)):
-        prev, cur = (files[i - 1], a.segments[i - 1]), (files[i], a.segments[i])
-        for g in groups:
-            skips[g].append(check_chain(prev, cur, g, half_dt))
+    spans = {}
+    for g in groups:
+        sp = [[0, series(f, g)["time_ms"].shape[0]] for f in files]
+        for i in range(1, len(files)):
+            sp[i - 1][1], sp[i][0] = check_chain((files[i - 1], a.segments[i - 1]), (files[i], a.segments[i]),
+                                                 g, half_dt)
+        if any(stop <= start for start, stop in sp[:-1]):
+            raise UserError(f"{g}: a segment lies wholly inside the next one's time; give each segment once")
+        spans[g] = sp
     tmp = a.output + ".tmp"
     try:
         with h5py.File(tmp, "w") as out:
@@ -158,13 +172,13 @@ def main(argv):
             if "analysis" in files[-1]:
                 files[-1].copy("analysis", out)
             for g in groups:
-                join_series(out, files, g, skips[g])
+                join_series(out, files, g, spans[g])
         os.replace(tmp, a.output)
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
-    n = {g: sum(series(f, g)["time_ms"].shape[0] for f in files) - sum(skips[g]) for g in groups}
+    n = {g: sum(stop - start for start, stop in spans[g]) for g in groups}
     print(f"join_segments.py: {a.output}: {len(files)} segments, " +
           ", ".join(f"{g} {n[g]} samples" for g in groups))
     return 0

@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """join_segments.py against the run it stands for: a small tissue run once
 for 20 ms and again as three restored segments (0-7, 7-13, 13-20 ms, probes
-every 0.3 ms, which does not divide the joints); the joined file must hold
-the whole run's probes, snapshots, analysis and tissue bit for bit. Then the
-refusals: segments out of order, a segment of another run, a missing file,
+every 0.3 ms, which does not divide the joints; made by run_segments.sh);
+the joined file must hold the whole run's probes, snapshots, analysis and
+tissue bit for bit; so must an interrupted segment joined with the one
+restored from its last checkpoint (they overlap). Then the refusals: segments out of order, a segment of another run, a missing file,
 an existing output; --no-fields."""
 import os
 import shutil
@@ -42,12 +43,18 @@ def run(*args):
 
 
 run("--output", P("whole.h5"))
-segs = []
-for i, (t0, t1) in enumerate(((0, 7), (7, 13), (13, 20))):
-    extra = ["--restore", P("c.h5")] if t0 else []
-    segs.append(P(f"seg{i}.h5"))
-    run("--output", segs[-1], "--set", f"time.duration_ms={t1}", "--checkpoint", P("c.h5"),
-        "--checkpoint-every", t1, *extra)
+# scripts/run_segments.sh makes the segments: 0-7, 7-14, 14-20 ms.
+SEGSH = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "scripts",
+                     "run_segments.sh")
+env = dict(os.environ, CARDEM=cardem)
+p = subprocess.run(["bash", SEGSH, P("p.yaml"), P("s"), "20", "7", "--checkpoint-every", "1"], env=env,
+                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+assert p.returncode == 0, p.stderr
+segs = [P("s_seg0000.h5"), P("s_seg0007.h5"), P("s_seg0014.h5")]
+assert sorted(f for f in os.listdir(W) if f.startswith("s_seg")) == [os.path.basename(x) for x in segs], os.listdir(W)
+p = subprocess.run(["bash", SEGSH, P("p.yaml"), P("s"), "20", "7", "--checkpoint-every", "3"], env=env,
+                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+assert p.returncode == 2 and "multiples of --checkpoint-every (3 ms)" in p.stderr, p.stderr
 
 
 def datasets(g, pre=""):
@@ -71,6 +78,17 @@ with h5py.File(P("whole.h5"), "r") as a, h5py.File(P("joined.h5"), "r") as b:
     assert b["meta/joined_from"][()].decode().splitlines() == [os.path.abspath(s) for s in segs]
 print(f"ok: three segments joined = the whole run bit for bit ({len(names)} datasets)")
 
+# A segment stopped after its last checkpoint (run to 10 ms, checkpoint at 7) and the next restored from
+# that checkpoint overlap by 3 ms: the first is cut where the second starts.
+run("--output", P("cut0.h5"), "--set", "time.duration_ms=10", "--checkpoint", P("c3.h5"), "--checkpoint-every", 7)
+run("--output", P("cut1.h5"), "--restore", P("c3.h5"))
+p = sub("join_segments.py", P("cut0.h5"), P("cut1.h5"), "-o", P("cut.h5"))
+assert p.returncode == 0, p.stderr
+with h5py.File(P("whole.h5"), "r") as a, h5py.File(P("cut.h5"), "r") as b:
+    for k in names:
+        assert a[k][()].tobytes() == b[k][()].tobytes(), k
+print("ok: an interrupted segment and the one restored from its last checkpoint join to the whole run")
+
 p = sub("join_segments.py", *segs, "-o", P("probes.h5"), "--no-fields")
 assert p.returncode == 0, p.stderr
 with h5py.File(P("probes.h5"), "r") as f:
@@ -78,7 +96,7 @@ with h5py.File(P("probes.h5"), "r") as f:
 
 # Refusals: one line, exit 2, no output left.
 bad_sub("join_segments.py", segs[1], segs[0], "-o", P("x.h5"), want=(segs[0], "without gaps or overlaps"))
-bad_sub("join_segments.py", segs[0], segs[2], "-o", P("x.h5"), want=(segs[2], "starts at 13"))
+bad_sub("join_segments.py", segs[0], segs[2], "-o", P("x.h5"), want=(segs[2], "starts at 14"))
 # A segment restored from another run's checkpoint: same times, other states.
 run("--output", P("other0.h5"), "--set", "time.duration_ms=7", "--set", "stimuli.0.amplitude_nA=3",
     "--checkpoint", P("c2.h5"), "--checkpoint-every", 7)
