@@ -28,7 +28,8 @@ static const char usage[] =
     "  --threads N             threads for cell loops (default: all cores)\n"
     "  --output FILE           write the HDF5 output here instead of output.file\n"
     "  --checkpoint-every MS   write a checkpoint every MS of simulated time\n"
-    "  --checkpoint FILE       checkpoint path (default: OUTPUT.ckpt.h5)\n"
+    "  --checkpoint FILE       checkpoint path (default: OUTPUT.ckpt.h5); also written at\n"
+    "                          the end of the run and when a signal stops it\n"
     "  --restore FILE          start from a checkpoint written by the same pipeline\n"
     "  --quiet                 no progress line\n"
     "  --verbose               module debug messages\n";

@@ -403,6 +403,7 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
     if (flush_every < 1)
         flush_every = 1;
     long ckpt_every = steps_of(sim->opt.checkpoint_every_ms, dt);
+    long ckpt_step = -1; /* step of the last checkpoint written */
     int tty = isatty(2) && !sim->opt.quiet;
     double t0 = wall_s(), last = t0;
     stop_signal = 0;
@@ -449,14 +450,28 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
             if (!rc && sim->out)
                 rc = cdm_output_flush(sim->out, err);
         }
-        if (!rc && ckpt_every && sim->step % ckpt_every == 0)
+        if (!rc && ckpt_every && sim->step % ckpt_every == 0) {
             rc = cdm_checkpoint_write(sim, sim->opt.checkpoint_file, err);
+            ckpt_step = sim->step;
+        }
         if (tty && sim->step % 64 == 0) {
             double now = wall_s();
             if (now - last > 0.5) {
                 progress(sim, t0, 0);
                 last = now;
             }
+        }
+    }
+    /* The run's last state goes to --checkpoint too, at the end or when a
+     * signal stopped it (between steps: the state is whole), so that a run
+     * of any length, or one stopped, can be continued from where it ended. */
+    int stopped = rc == CARDEM_EINTR && stop_signal;
+    if ((!rc || stopped) && sim->opt.checkpoint_file && ckpt_step != sim->step && sim->step > sim->start_step) {
+        cdm_err cerr = {0};
+        int crc = cdm_checkpoint_write(sim, sim->opt.checkpoint_file, &cerr);
+        if (crc) {
+            *err = cerr;
+            rc = crc;
         }
     }
     if (!rc && p->output.final_state)

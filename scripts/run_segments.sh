@@ -5,9 +5,9 @@
 #
 #   scripts/run_segments.sh PIPELINE.yaml STEM END_MS SEG_MS [cardem run options...]
 #
-# Writes STEM.ckpt.h5 (the checkpoint, every --checkpoint-every ms, default
-# 50; give it among the options to change it; SEG_MS and END_MS must be
-# multiples of it) and STEM_segTTTT.h5, one
+# Writes STEM.ckpt.h5 (the checkpoint: every --checkpoint-every ms, default
+# 50, give it among the options to change it; and cardem writes it at the
+# end of each segment and when a signal stops one) and STEM_segTTTT.h5, one
 # output per segment [T, T + SEG_MS) (T in ms, 4 digits or more), up to
 # END_MS. It starts at the checkpoint's time when STEM.ckpt.h5 exists, else
 # at 0. The options go to every `cardem run` (e.g. --threads 2,
@@ -30,16 +30,8 @@ die() { echo "run_segments.sh: $*" >&2; exit 2; }
 [ -x "$CARDEM" ] || die "$CARDEM: no cardem (build it: bash scripts/build.sh, or set CARDEM)"
 [[ "$END" =~ ^[0-9]+$ && "$SEG" =~ ^[0-9]+$ && "$SEG" -gt 0 && "$END" -gt 0 ]] ||
     die "END_MS '$END' and SEG_MS '$SEG' must be whole positive numbers of ms"
-# cardem checkpoints at multiples of --checkpoint-every only (not at the end
-# of a run), so each segment must end on one: SEG_MS and END_MS multiples of it.
-EVERY=(--checkpoint-every 50) every=50 prev=
-for a in "$@"; do
-    [ "$prev" = --checkpoint-every ] && every=$a EVERY=()
-    prev=$a
-done
-$PY -c "import sys; e = float(sys.argv[1]); sys.exit(not (e > 0 and all(abs(x / e - round(x / e)) < 1e-9 for x in map(float, sys.argv[2:]))))" \
-    "$every" "$SEG" "$END" 2>/dev/null ||
-    die "SEG_MS $SEG and END_MS $END must be multiples of --checkpoint-every ($every ms): a segment must end on a checkpoint"
+EVERY=(--checkpoint-every 50)
+for a in "$@"; do [ "$a" = --checkpoint-every ] && EVERY=(); done
 CK=$STEM.ckpt.h5
 while :; do
     t=0

@@ -161,15 +161,16 @@ probes:
 output: {file: $tmp/full.h5, flush_every_ms: 10}
 YAML
   "$cardem" run "$tmp/p.yaml" --quiet 2> /dev/null || fail "uninterrupted run failed"
+  # checkpoints at 700.5 and 1401 ms and at the run's end, 1420.5 ms: the last one is restored
   "$cardem" run "$tmp/p.yaml" --quiet --output "$tmp/first.h5" --checkpoint-every 700.5 \
-      --checkpoint "$tmp/c.h5" 2> /dev/null || fail "checkpointing run failed"
+      --set time.duration_ms=1420.5 --checkpoint "$tmp/c.h5" 2> /dev/null || fail "checkpointing run failed"
   "$cardem" run "$tmp/p.yaml" --quiet --output "$tmp/rest.h5" --restore "$tmp/c.h5" 2> /dev/null ||
       fail "restored run failed"
   "$py" - "$tmp/full.h5" "$tmp/rest.h5" <<'PY' || fail "restored trace differs"
 import sys, h5py, numpy as np
 a, b = h5py.File(sys.argv[1]), h5py.File(sys.argv[2])
 ta, tb = a["probes/a/time_ms"][:], b["probes/a/time_ms"][:]
-assert abs(tb[0] - 1401.0) < 1e-9, tb[0]
+assert abs(tb[0] - 1420.5) < 1e-9, tb[0]
 i0 = int(np.argmin(abs(ta - tb[0])))
 n = 0
 def walk(name, d):
@@ -253,6 +254,47 @@ PY
       "$tmp/err" || fail "another major version: $rc $(cat "$tmp/err")"
   [ ! -e "$tmp/x.h5" ] || fail "refused restore created output"
   echo "ok: another minor version restores, another major is refused: $(cat "$tmp/err")"
+  ;;
+checkpoint_end)
+  # --checkpoint holds the run's last state: at the end of a run whose length is
+  # no multiple of --checkpoint-every, with --checkpoint alone, and at a stop by
+  # SIGTERM; a run continued from the latter ends as the run made at once.
+  cat > "$tmp/p.yaml" <<YAML
+tissue: {layout: fibres, cells_x: 30, cells_y: 20, seed: 1}
+time: {duration_ms: 7, dt_ms: 0.02}
+stages:
+  coupling: {module: gap_junction, D_nS: 600}
+  ionic: {module: courtemanche1998}
+  mechanics: {module: static_grid}
+stimuli:
+  - {name: s1, t_ms: 1, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [0, 20]}}
+probes:
+  - {label: a, cell: 7, fields: [Vm]}
+output: {file: $tmp/out.h5}
+YAML
+  t_of() { "$py" -c "import h5py, sys; print(h5py.File(sys.argv[1], 'r').attrs['t_ms'])" "$1"; }
+  "$cardem" run "$tmp/p.yaml" --quiet --checkpoint "$tmp/c1.h5" --checkpoint-every 5 2> /dev/null || fail "run failed"
+  [ "$(t_of "$tmp/c1.h5")" = 7.0 ] || fail "checkpoint at $(t_of "$tmp/c1.h5") ms, expected the end, 7 ms"
+  "$cardem" run "$tmp/p.yaml" --quiet --checkpoint "$tmp/c2.h5" 2> /dev/null || fail "run failed"
+  [ "$(t_of "$tmp/c2.h5")" = 7.0 ] || fail "--checkpoint alone: no checkpoint at the end"
+  "$cardem" run "$tmp/p.yaml" --quiet --set time.duration_ms=100000 --output "$tmp/long.h5" --checkpoint "$tmp/c3.h5" \
+      2> "$tmp/err" & pid=$!
+  sleep 2; kill -TERM $pid; wait $pid; rc=$?
+  [ $rc -eq 143 ] || fail "exit status after SIGTERM: $rc; $(cat "$tmp/err")"
+  t_stop=$(sed -n 's/.*stopped by signal 15 at t = \([0-9.e+]*\) ms.*/\1/p' "$tmp/err")
+  [ -n "$t_stop" ] && [ "$("$py" -c "print(abs(float('$(t_of "$tmp/c3.h5")') - float('$t_stop')) < 1e-9)")" = True ] ||
+      fail "checkpoint at $(t_of "$tmp/c3.h5") ms, the stop at '$t_stop' ms"
+  t_end=$("$py" -c "print(float('$t_stop') + 5)")
+  "$cardem" run "$tmp/p.yaml" --quiet --set time.duration_ms=$t_end --output "$tmp/whole.h5" 2> /dev/null || fail "whole run"
+  "$cardem" run "$tmp/p.yaml" --quiet --set time.duration_ms=$t_end --output "$tmp/rest.h5" --restore "$tmp/c3.h5" \
+      2> /dev/null || fail "restore from the stop's checkpoint failed"
+  "$py" - "$tmp/whole.h5" "$tmp/rest.h5" <<'PY' || fail "continued run differs"
+import sys, h5py
+a, b = h5py.File(sys.argv[1], "r"), h5py.File(sys.argv[2], "r")
+x, y = a["probes/a/Vm"][:], b["probes/a/Vm"][:]
+assert x[-1].tobytes() == y[-1].tobytes() and a["probes/a/time_ms"][-1] == b["probes/a/time_ms"][-1]
+print("ok: checkpoint at the end (7 ms), with --checkpoint alone, and at the SIGTERM stop; continued = whole run")
+PY
   ;;
 broken_pipe)
   # The reader of cardem's stderr is gone before the run ends (a killed

@@ -140,16 +140,10 @@ START_TEST(default_scene_runs_and_restores_bit_for_bit)
         snprintf(set_out, sizeof set_out, "output.file=%s", out);
         const char *sets[] = {set_out};
 
-        /* Uncontested run, checkpoint once at 60% of the scene. */
+        /* Uncontested run of the whole scene. */
         cdm_pipeline p;
         cdm_run_options ro = {.threads = 1, .quiet = 1};
         cdm_sim *a = build(scene, &p, sets, 1, &ro);
-        a->opt.checkpoint_every_ms = 0.6 * p.duration_ms;
-        {
-            double s = a->opt.checkpoint_every_ms / p.dt_ms;
-            a->opt.checkpoint_every_ms = round(s) * p.dt_ms;
-        }
-        a->opt.checkpoint_file = ckpt;
         cdm_err err = {0};
         int rc = cdm_sim_run(a, &err);
         ck_assert_msg(rc == 0, "%s: default scene failed: %s", names[i], err.msg);
@@ -158,6 +152,17 @@ START_TEST(default_scene_runs_and_restores_bit_for_bit)
         for (size_t k = 0; k < na; k++)
             ck_assert_msg(isfinite(va[k]), "%s: value %zu is not finite after the scene", names[i], k);
         cdm_sim_free(a);
+        /* The same scene stopped at 60 % (a whole number of steps) with a
+         * checkpoint: cardem writes it at the end of that run. */
+        char set_dur[64];
+        snprintf(set_dur, sizeof set_dur, "time.duration_ms=%.17g", round(0.6 * p.n_steps) * p.dt_ms);
+        cdm_pipeline_free(&p);
+        const char *sets_part[] = {set_out, set_dur};
+        cdm_run_options rp = {.threads = 1, .quiet = 1, .checkpoint_file = ckpt};
+        cdm_sim *c = build(scene, &p, sets_part, 2, &rp);
+        rc = cdm_sim_run(c, &err);
+        ck_assert_msg(rc == 0, "%s: the scene to 60 %% failed: %s", names[i], err.msg);
+        cdm_sim_free(c);
         cdm_pipeline_free(&p);
 
         /* Restored runs on 1 and 2 threads end on the same bits. */

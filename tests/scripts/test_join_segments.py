@@ -52,9 +52,10 @@ p = subprocess.run(["bash", SEGSH, P("p.yaml"), P("s"), "20", "7", "--checkpoint
 assert p.returncode == 0, p.stderr
 segs = [P("s_seg0000.h5"), P("s_seg0007.h5"), P("s_seg0014.h5")]
 assert sorted(f for f in os.listdir(W) if f.startswith("s_seg")) == [os.path.basename(x) for x in segs], os.listdir(W)
-p = subprocess.run(["bash", SEGSH, P("p.yaml"), P("s"), "20", "7", "--checkpoint-every", "3"], env=env,
+# Run again: at the end already, nothing to do.
+p = subprocess.run(["bash", SEGSH, P("p.yaml"), P("s"), "20", "7", "--checkpoint-every", "1"], env=env,
                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-assert p.returncode == 2 and "multiples of --checkpoint-every (3 ms)" in p.stderr, p.stderr
+assert p.returncode == 0 and " -> " not in p.stderr, p.stderr
 
 
 def datasets(g, pre=""):
