@@ -41,6 +41,7 @@ than --min-life-ms (default 10 ms, the paper's) are counted and listed.
 else -5 mV (the paper's values for MR/ER and M/E).
 """
 import json
+import math
 import os
 import sys
 import time
@@ -114,6 +115,9 @@ def parse(argv):
                     help="linker: largest tip speed in m/s (1 m/s = 1 mm/ms; default 1)")
     ap.add_argument("--gap-ms", type=float, default=0.0,
                     help="linker: a track may miss tips for this long (ms, default 0)")
+    ap.add_argument("--jump-um", type=float, default=2000.0,
+                    help="rotors: join a track to one starting within a snapshot of its end and this close "
+                         "(um, same charge; default 2000; 0: no joining)")
     ap.add_argument("--min-life-ms", type=float, default=10.0,
                     help="tracks lasting longer than this are counted (default 10 ms)")
     ap.add_argument("--smooth-ms", type=float, default=5.0,
@@ -129,7 +133,7 @@ def parse(argv):
     for name in ("r_um", "tau_ms", "max_speed", "arm_radius_um", "merge_um"):
         if not getattr(a, name) > 0:
             raise UserError(f"--{name.replace('_', '-')} must be > 0")
-    for name in ("gap_ms", "min_life_ms", "smooth_ms", "dvdt_eps"):
+    for name in ("gap_ms", "min_life_ms", "smooth_ms", "dvdt_eps", "jump_um"):
         if getattr(a, name) < 0:
             raise UserError(f"--{name.replace('_', '-')} must be >= 0")
     if a.every < 1:
@@ -168,11 +172,48 @@ def tracks_of(times, tips, idx, a, angles, charge_col=None):
         s = tl.track_stats(tt, xy, a.smooth_ms, ang, q)
         s["long"] = s["lifetime_ms"] > a.min_life_ms
         s["points_t_x_y"] = np.column_stack([tt, xy]).tolist()
+        s["_angles"] = ang
         out.append(s)
     order = sorted(range(len(out)), key=lambda i: (out[i]["t_start_ms"], out[i]["x_start_um"]))
     out = [out[i] for i in order]
     for k, s in enumerate(out):
         s["track"] = k
+    return out
+
+
+def rotors_of(tracks, times, idx, a):
+    """Tracks joined across tip jumps (tips_lib.chain), each rotor with the
+    measures of a track over its joined points (at a time two members
+    share, the later member's point), except the speed: the path within
+    the members over their lifetimes (a jump is no motion)."""
+    t = times[idx]
+    step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    out = []
+    for c in tl.chain(tracks, step, a.gap_ms, a.jump_um):
+        pts, ang = [], []
+        for k in c:
+            p = tracks[k]["points_t_x_y"]
+            while pts and pts[-1][0] >= p[0][0] - 1e-9:   # shared times: the later member's point
+                pts.pop()
+                ang.pop()
+            pts += p
+            ang += list(tracks[k]["_angles"])
+        P = np.array(pts)
+        q = [tracks[k]["charge"] for k in c if "charge" in tracks[k]]
+        s = tl.track_stats(P[:, 0], P[:, 1:], a.smooth_ms, ang, q or None)
+        life = sum(tracks[k]["lifetime_ms"] for k in c)
+        path = sum(tracks[k]["path_um"] for k in c)
+        s["mean_speed_m_s"] = path / life / 1000.0 if life > 0 else float("nan")
+        s["path_um"] = path
+        jumps = [math.hypot(tracks[j]["x_start_um"] - tracks[i]["x_end_um"],
+                            tracks[j]["y_start_um"] - tracks[i]["y_end_um"]) for i, j in zip(c, c[1:])]
+        s["tracks"] = [tracks[k]["track"] for k in c]
+        s["jumps"] = len(jumps)
+        s["max_jump_um"] = max(jumps) if jumps else 0.0
+        s["long"] = s["lifetime_ms"] > a.min_life_ms
+        out.append(s)
+    for k, s in enumerate(out):
+        s["rotor"] = k
     return out
 
 
@@ -258,7 +299,7 @@ def analyse(a):
                               "tau_ms": lag * step,
                               "vstar_mV": iso if a.vstar is None else a.vstar,
                               "merge_um": a.merge_um,
-                              "max_speed_m_s": a.max_speed, "gap_ms": a.gap_ms, "min_life_ms": a.min_life_ms,
+                              "max_speed_m_s": a.max_speed, "gap_ms": a.gap_ms, "jump_um": a.jump_um, "min_life_ms": a.min_life_ms,
                               "smooth_ms": a.smooth_ms, "arm_radius_um": a.arm_radius_um, "every": a.every},
                "methods": {}}
         plan = {}
@@ -299,8 +340,15 @@ def analyse(a):
         for m, q in plan.items():
             idx, tips = q["idx"], q["tips"]
             tracks = tracks_of(times, tips, idx, a, q["angles"], None if m == "A" else 2)
+            rotors = rotors_of(tracks, times, idx, a)
+            for t in tracks:
+                t.pop("_angles")
             found[m] = (times[idx], tips)
-            res["methods"][m] = {"summary": summary(tracks, tips, idx, times), "tracks": tracks,
+            sm = summary(tracks, tips, idx, times)
+            lr = [r for r in rotors if r["long"]]
+            sm["rotors"], sm["rotors_long"] = len(rotors), len(lr)
+            sm["jumps_long"] = sum(r["jumps"] for r in lr)
+            res["methods"][m] = {"summary": sm, "tracks": tracks, "rotors": rotors,
                                  "seconds": q["seconds"], "ms_per_snapshot": 1000.0 * q["seconds"] / idx.size}
     if len(methods) == 2:
         res["agreement"] = agreement(*found["A"], *found["B"])
@@ -338,6 +386,21 @@ def print_text(res, a):
         hidden = len(r["tracks"]) - len(shown)
         if hidden:
             print(f"      ({hidden} tracks of {fmt(p['min_life_ms'])} ms or less not listed; --all-tracks)")
+        if p["jump_um"] > 0:
+            lr = [q for q in r["rotors"] if q["long"]]
+            print(f"{m} rotors (tracks joined across tip jumps within {fmt(p['jump_um'])} um and a snapshot): "
+                  f"{s['rotors']}, {s['rotors_long']} lasting over {fmt(p['min_life_ms'])} ms, "
+                  f"{s['jumps_long']} jump(s) in those")
+            if lr:
+                print(f"{'rotor':>5} {'t0_ms':>7} {'t1_ms':>7} {'life_ms':>7} {'jumps':>5} {'maxjump_mm':>10} "
+                      f"{'x_mean_mm':>9} {'y_mean_mm':>9} {'speed_m/s':>9} {'area_mm2':>9} {'period_ms':>9} "
+                      f"{'rot':>4}  tracks")
+            for q in lr:
+                print(f"{q['rotor']:>5} {q['t_start_ms']:>7.6g} {q['t_end_ms']:>7.6g} {q['lifetime_ms']:>7.4g} "
+                      f"{q['jumps']:>5} {q['max_jump_um'] / 1000:>10.3g} {q['x_mean_um'] / 1000:>9.4g} "
+                      f"{q['y_mean_um'] / 1000:>9.4g} {fmt(q['mean_speed_m_s']):>9} "
+                      f"{fmt(q['meander_area_mm2']):>9} {fmt(q['period_ms']):>9} {q['rotation'] or '-':>4}  "
+                      + ",".join(str(k) for k in q["tracks"]))
     if "agreement" in res:
         g = res["agreement"]
         print(f"A vs B: same number of tips in {g['snapshots_same_count']} of {g['snapshots_both']} common "
@@ -424,6 +487,7 @@ def main(argv):
             for t in r["tracks"]:
                 if not t["long"]:
                     t.pop("points_t_x_y")
+            r["rotors"] = [q for q in r["rotors"] if q["long"]]
         print(json.dumps(json_clean(res), indent=1, allow_nan=False))
     else:
         print_text(res, a)

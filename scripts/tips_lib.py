@@ -28,6 +28,14 @@ Linker: tips of successive snapshots are matched by a minimum-total-
 distance assignment among pairs closer than max_speed x elapsed time;
 an unmatched tip starts a track; a track not matched for longer than a gap
 ends.
+
+Rotors: a rotor's tip does not always move continuously. When the wave
+front meets its own refractory tail near the core, a pair of tips of
+opposite charge appears there and the old tip annihilates with the new
+one of opposite charge: the tip jumps by up to a millimetre within one
+snapshot (seen in the full-size ER run: about once a turn, 0.5-1 mm).
+The linker rightly ends the track there (the jump is no motion); chain()
+joins such tracks into one rotor, so that one rotor is counted once.
 """
 import math
 
@@ -200,6 +208,53 @@ def link(times, tips, max_speed_um_ms, gap_ms=0.0):
             tracks.append([(n, int(c_))])
             active.append(len(tracks) - 1)
     return tracks
+
+
+def chain(tracks, step_ms, gap_ms=0.0, jump_um=2000.0):
+    """Rotors: tracks joined across tip jumps. tracks: dicts with
+    t_start_ms, t_end_ms, lifetime_ms, x_start_um, y_start_um, x_end_um,
+    y_end_um and optionally charge. Track j continues track i when it
+    starts within one snapshot step (+ gap_ms) of i's last point, before or
+    after it (t_end_i - step <= t_start_j <= t_end_i + step + gap), later
+    than i started, within jump_um of i's last point, and, where both have
+    a charge, with the same charge. Each track continues at most one track
+    and is continued by at most one: tracks in order of their end take,
+    among the free candidates, the longest-lived (then the nearest), since
+    of a created pair the partner that annihilates lives a snapshot or two.
+    jump_um <= 0: no joining. Returns lists of track indices, each in time
+    order, the lists ordered by their first track's start."""
+    n = len(tracks)
+    nxt, prev = [-1] * n, [-1] * n
+    if jump_um > 0:
+        eps = 1e-9 * max(1.0, step_ms)
+        for i in sorted(range(n), key=lambda k: (tracks[k]["t_end_ms"], tracks[k]["t_start_ms"])):
+            a = tracks[i]
+            best = None
+            for j in range(n):
+                b = tracks[j]
+                if j == i or prev[j] >= 0 or b["t_start_ms"] <= a["t_start_ms"] + eps:
+                    continue
+                if not (a["t_end_ms"] - step_ms - eps <= b["t_start_ms"] <= a["t_end_ms"] + step_ms + gap_ms + eps):
+                    continue
+                if "charge" in a and "charge" in b and a["charge"] != b["charge"]:
+                    continue
+                d = math.hypot(b["x_start_um"] - a["x_end_um"], b["y_start_um"] - a["y_end_um"])
+                if d > jump_um:
+                    continue
+                key = (-b["lifetime_ms"], d)
+                if best is None or key < best[0]:
+                    best = (key, j)
+            if best is not None:
+                nxt[i], prev[best[1]] = best[1], i
+    out = []
+    for k in range(n):
+        if prev[k] < 0:
+            c = [k]
+            while nxt[c[-1]] >= 0:
+                c.append(nxt[c[-1]])
+            out.append(c)
+    out.sort(key=lambda c: (tracks[c[0]]["t_start_ms"], tracks[c[0]]["x_start_um"]))
+    return out
 
 
 def smooth(t, p, window_ms):

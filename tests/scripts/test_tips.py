@@ -210,6 +210,50 @@ assert list(q.charges(np.array([0.0, 1.5, -1.5, 3.0]))) == [1], "counterclockwis
 assert list(q.charges(np.array([0.0, -1.5, 1.5, -3.0]))) == [-1]
 assert list(q.charges(np.array([0.0, 1.0, -1.0, 2.0]))) == [0]
 
+# chain(): a track ending at 10 ms continues in the longest-lived track
+# starting within a snapshot (1 ms) of its end and 2 mm of its last point
+# with its charge; a one-point partner of the jump, another charge, a later
+# start, a farther start stay apart.
+def trk(t0, t1, x0, x1, q=None):
+    d = {"t_start_ms": t0, "t_end_ms": t1, "lifetime_ms": t1 - t0, "x_start_um": x0, "y_start_um": 0.0,
+         "x_end_um": x1, "y_end_um": 0.0}
+    if q is not None:
+        d["charge"] = q
+    return d
+
+
+ch = [trk(0, 10, 0, 0, 1), trk(10, 30, 900, 900, 1), trk(10, 10, 300, 300, -1), trk(10, 10, 600, 600, 1),
+      trk(32, 50, 900, 900, 1), trk(30, 40, 3000, 3000, 1), trk(29, 45, 1100, 1100, -1)]
+# (the rotors in order of start, then x)
+assert tl.chain(ch, 1.0) == [[0, 1], [2], [3], [6], [5], [4]], tl.chain(ch, 1.0)
+assert tl.chain(ch, 1.0, gap_ms=1.0) == [[0, 1, 4], [2], [3], [6], [5]], tl.chain(ch, 1.0, gap_ms=1.0)
+alone = [[0], [2], [3], [1], [6], [5], [4]]
+assert tl.chain(ch, 1.0, jump_um=0) == alone and tl.chain(ch, 1.0, jump_um=500) == alone, tl.chain(ch, 1.0, 0, 500)
+ch[6].pop("charge")        # no charge (method A): joined by time and distance alone
+assert tl.chain(ch, 1.0) == [[0, 1, 6], [2], [3], [5], [4]], tl.chain(ch, 1.0)
+
+# The same spiral as in 1 with its centre jumping by 1.3 mm along the
+# fibres at 40 ms: beyond the linker's 1 mm per ms, so two tracks; one
+# rotor with one jump of about 1.3 mm, living the whole run.
+jump = lambda t: (X0, 900.0 if t < 40 else 2200.0)  # noqa: E731
+synth.write(P("jump.h5"), T, vm=synth.spirals(T, times, [(jump, +1)], PER, 1200.0, creep=0.5), times=times)
+r = tips_json(P("jump.h5"))
+for m in "AB":
+    s = r["methods"][m]["summary"]
+    assert s["tracks_long"] == 2 and s["rotors_long"] == 1 and s["jumps_long"] == 1, (m, s)
+    q = r["methods"][m]["rotors"][0]
+    # (the field jumps in time too: at 40 ms dV/dt is V(40) - V(39) of two spirals, and the
+    # second track may start at one of that snapshot's stray tips, up to 0.6 mm off)
+    assert q["lifetime_ms"] == 79 and 1300 - 1.2 * L <= q["max_jump_um"] <= 2000, (m, q["lifetime_ms"], q)
+    for k, (cx, cy) in (("start", (X0, 900.0)), ("end", (X0, 2200.0))):
+        assert abs(q[f"x_{k}_um"] - cx) <= 1.2 * L and abs(q[f"y_{k}_um"] - cy) <= 1.2 * L, (m, k, q)
+    close(q["period_ms"], PER, 0.02, f"{m} rotor period")
+    assert q["rotation"] == "ccw" and q["mean_speed_m_s"] < 0.05, (m, q["rotation"], q["mean_speed_m_s"])
+r = tips_json(P("jump.h5"), "--jump-um", "1000")
+assert [r["methods"][m]["summary"]["rotors_long"] for m in "AB"] == [2, 2], r["methods"]["A"]["summary"]
+text = ok("tips.py", P("jump.h5"), "--iso", "-30")
+assert "2 lasting over 10 ms, 1 jump(s) in those" not in text and "1 lasting over 10 ms, 1 jump(s)" in text, text
+
 # 8. Bad input: one line, exit 2.
 bad("tips.py", P("missing.h5"), want=("no such file",))
 synth.write(P("novm.h5"), T, t_first=np.zeros(T["x"].size))
@@ -218,10 +262,12 @@ synth.write(P("one.h5"), T, vm=np.full((1, T["x"].size), -80.0), times=[0.0])
 bad("tips.py", P("one.h5"), want=("1 snapshot(s)", "at least 2"))
 bad("tips.py", P("spiral.h5"), "--t0", "500", want=("no snapshot to search",))
 bad("tips.py", P("spiral.h5"), "--r-um", "0", want=("--r-um must be > 0",))
+bad("tips.py", P("spiral.h5"), "--jump-um", "-1", want=("--jump-um must be >= 0",))
 bad("tips.py", P("spiral.h5"), "--iso", "minus5", want=("--iso 'minus5'",))
 bad_sub("tips.py", P("spiral.h5"), "--bogus", want=("unrecognized arguments",))
 p = sub("tips.py", P("spiral.h5"), "--iso", "-30", "--method", "A")
 assert p.returncode == 0 and "1 lasting over 10 ms" in p.stdout, (p.returncode, p.stdout, p.stderr)
 shutil.rmtree(W)
 print("ok: tips.py spiral centre/period/one track (A, B, delay phase), drift, circling speed and area, "
-      "pair, no tips on constant fields and plane waves, iso auto, linker/hull/smooth/rotation/charge, bad input")
+      "pair, no tips on constant fields and plane waves, iso auto, linker/hull/smooth/rotation/charge, "
+      "rotors across a jump, bad input")
