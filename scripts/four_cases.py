@@ -19,8 +19,11 @@ Sizes (docs/results/tissue.md says what each shows):
   half   pipelines/tissue/CASE.yaml at 600 x 200 cells, D 150 nS (as ER_half.yaml), 2000 ms.
   full   pipelines/tissue/CASE.yaml as they are (1200 x 400, D 600 nS), 4000 ms; M and MR
          with the real-mass DEM (--coarse-dem: at E's cost, without strain).
-  half and full take the S2 times of the small pipelines (the S1 wave reaches the S2
-  band at the same time in all three: CV scales with the tissue) unless --s2 CASE=MS.
+  half takes the S2 times of the small pipelines (the S1 wave reaches the S2 band at
+  the same time: CV scales with the tissue), full the S2 (time and region) of
+  pipelines/tissue/CASE.yaml, searched at full size for E and ER (E: 205 ms on fibres
+  0-899, the control tissue's re-entry needs the wider band; ER: 130 ms;
+  docs/results/tissue_s2.md; M and MR not yet), both unless --s2 CASE=MS.
 
 Measures per case (the study's section 3):
   S2 and outcome   the S2 time of the run's pipeline; s2_search.py's class of the run
@@ -119,13 +122,14 @@ def plan(a, case):
     em = case in EM
     if cfg["derived"]:
         nx, ny = cfg["cells"]
-        t_s2 = a.s2.get(case, small_s2(case))
+        own = a.size == "full"        # the full pipelines hold their own (searched) S2
+        t_s2 = a.s2.get(case, min(stimulus_pulses(find_stimulus(tree, "s2", pipe)[1])) if own else small_s2(case))
         dur = a.duration or cfg["duration_ms"]
         fields = ["Vm", "SL"] if em else ["Vm"]
         probes = [{"label": lab, "cell": c, "fields": fields} for lab, c in probe_cells(nx, ny).items()]
         main += [f"tissue.cells_x={nx}", f"tissue.cells_y={ny}", f"stages.coupling.D_nS={cfg['D_nS']:g}",
                  f"stimuli.0.region={flow({'y_cells': [ny - cfg['s1_rows'], ny]})}",
-                 f"stimuli.1.region={flow({'x_cells': [0, nx // 2], 'y_cells': [ny // 4, ny // 2]})}",
+                 *([] if own else [f"stimuli.1.region={flow({'x_cells': [0, nx // 2], 'y_cells': [ny // 4, ny // 2]})}"]),
                  f"stimuli.1.t_ms={t_s2:g}", f"time.duration_ms={dur:g}",
                  "populations={all: {all: true}}",
                  f"stages.analysis=[{{module: activation, t_start_ms: {t_s2:g}}}, {{module: activation, population: all}}]",

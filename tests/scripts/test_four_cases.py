@@ -212,7 +212,10 @@ small = {k: fc.small_s2(k) for k in CASE}
 for k in CASE:
     m, x = main[f"{k}.h5"], main[f"{k}_across.h5"]
     assert f"pipelines/tissue/{k}.yaml" in m and "time.duration_ms=4000" in m, m
-    assert f"stimuli.1.t_ms={130 if k == 'ER' else small[k]:g}" in m, (k, m)
+    # full: the pipeline's own S2 (E.yaml's 205 ms; ER's from --s2), its region not overridden
+    full_pipe = os.path.join(os.path.dirname(SCRIPTS), "pipelines", "tissue", f"{k}.yaml")
+    own = min(fc.stimulus_pulses(fc.find_stimulus(fc.load_pipeline(full_pipe), "s2", full_pipe)[1]))
+    assert f"stimuli.1.t_ms={130 if k == 'ER' else own:g}" in m and "stimuli.1.region" not in m, (k, m)
     assert "cell: 360300" in m and "cell: 120900" in m and "cell: 240600" in m, m     # probes 1, 5, 3
     assert ("mass_scale" in m) is False and ("mass_scale=10000" in x) is (k in ("M", "MR")), (k, x)
     assert "stimuli.1=~" in x and "tissue.cells_x=600" in x and "x_cells: [0, 8]" in x, x
