@@ -118,6 +118,9 @@ def parse(argv):
     ap.add_argument("--jump-um", type=float, default=2000.0,
                     help="rotors: join a track to one starting within a snapshot of its end and this close "
                          "(um, same charge; default 2000; 0: no joining)")
+    ap.add_argument("--jump-early-ms", type=float, default=5.0,
+                    help="rotors: the continuing track may start up to this long before the old one ends "
+                         "(ms, default 5: the pair is created before the old tip annihilates)")
     ap.add_argument("--min-life-ms", type=float, default=10.0,
                     help="tracks lasting longer than this are counted (default 10 ms)")
     ap.add_argument("--smooth-ms", type=float, default=5.0,
@@ -133,7 +136,7 @@ def parse(argv):
     for name in ("r_um", "tau_ms", "max_speed", "arm_radius_um", "merge_um"):
         if not getattr(a, name) > 0:
             raise UserError(f"--{name.replace('_', '-')} must be > 0")
-    for name in ("gap_ms", "min_life_ms", "smooth_ms", "dvdt_eps", "jump_um"):
+    for name in ("gap_ms", "min_life_ms", "smooth_ms", "dvdt_eps", "jump_um", "jump_early_ms"):
         if getattr(a, name) < 0:
             raise UserError(f"--{name.replace('_', '-')} must be >= 0")
     if a.every < 1:
@@ -189,7 +192,7 @@ def rotors_of(tracks, times, idx, a):
     t = times[idx]
     step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     out = []
-    for c in tl.chain(tracks, step, a.gap_ms, a.jump_um):
+    for c in tl.chain(tracks, step, a.gap_ms, a.jump_um, a.jump_early_ms):
         pts, ang = [], []
         for k in c:
             p = tracks[k]["points_t_x_y"]
@@ -299,7 +302,8 @@ def analyse(a):
                               "tau_ms": lag * step,
                               "vstar_mV": iso if a.vstar is None else a.vstar,
                               "merge_um": a.merge_um,
-                              "max_speed_m_s": a.max_speed, "gap_ms": a.gap_ms, "jump_um": a.jump_um, "min_life_ms": a.min_life_ms,
+                              "max_speed_m_s": a.max_speed, "gap_ms": a.gap_ms, "jump_um": a.jump_um,
+                              "jump_early_ms": a.jump_early_ms, "min_life_ms": a.min_life_ms,
                               "smooth_ms": a.smooth_ms, "arm_radius_um": a.arm_radius_um, "every": a.every},
                "methods": {}}
         plan = {}
@@ -388,7 +392,8 @@ def print_text(res, a):
             print(f"      ({hidden} tracks of {fmt(p['min_life_ms'])} ms or less not listed; --all-tracks)")
         if p["jump_um"] > 0:
             lr = [q for q in r["rotors"] if q["long"]]
-            print(f"{m} rotors (tracks joined across tip jumps within {fmt(p['jump_um'])} um and a snapshot): "
+            print(f"{m} rotors (tracks joined across tip jumps within {fmt(p['jump_um'])} um, starting up to "
+                  f"{fmt(p['jump_early_ms'])} ms before to a snapshot after the end): "
                   f"{s['rotors']}, {s['rotors_long']} lasting over {fmt(p['min_life_ms'])} ms, "
                   f"{s['jumps_long']} jump(s) in those")
             if lr:

@@ -210,13 +210,14 @@ def link(times, tips, max_speed_um_ms, gap_ms=0.0):
     return tracks
 
 
-def chain(tracks, step_ms, gap_ms=0.0, jump_um=2000.0):
+def chain(tracks, step_ms, gap_ms=0.0, jump_um=2000.0, early_ms=None):
     """Rotors: tracks joined across tip jumps. tracks: dicts with
     t_start_ms, t_end_ms, lifetime_ms, x_start_um, y_start_um, x_end_um,
     y_end_um and optionally charge. Track j continues track i when it
-    starts within one snapshot step (+ gap_ms) of i's last point, before or
-    after it (t_end_i - step <= t_start_j <= t_end_i + step + gap), later
-    than i started, within jump_um of i's last point, and, where both have
+    starts at most early_ms (default one snapshot step; the pair can be
+    created a few ms before the old tip annihilates) before i's last point
+    or at most one step + gap_ms after it (t_end_i - early <= t_start_j <=
+    t_end_i + step + gap), later than i started, within jump_um of i's last point, and, where both have
     a charge, with the same charge. Each track continues at most one track
     and is continued by at most one: tracks in order of their end take,
     among the free candidates, the longest-lived (then the nearest), since
@@ -225,6 +226,7 @@ def chain(tracks, step_ms, gap_ms=0.0, jump_um=2000.0):
     order, the lists ordered by their first track's start."""
     n = len(tracks)
     nxt, prev = [-1] * n, [-1] * n
+    early = step_ms if early_ms is None else max(early_ms, step_ms)
     if jump_um > 0:
         eps = 1e-9 * max(1.0, step_ms)
         for i in sorted(range(n), key=lambda k: (tracks[k]["t_end_ms"], tracks[k]["t_start_ms"])):
@@ -234,7 +236,7 @@ def chain(tracks, step_ms, gap_ms=0.0, jump_um=2000.0):
                 b = tracks[j]
                 if j == i or prev[j] >= 0 or b["t_start_ms"] <= a["t_start_ms"] + eps:
                     continue
-                if not (a["t_end_ms"] - step_ms - eps <= b["t_start_ms"] <= a["t_end_ms"] + step_ms + gap_ms + eps):
+                if not (a["t_end_ms"] - early - eps <= b["t_start_ms"] <= a["t_end_ms"] + step_ms + gap_ms + eps):
                     continue
                 if "charge" in a and "charge" in b and a["charge"] != b["charge"]:
                     continue

@@ -229,6 +229,10 @@ assert tl.chain(ch, 1.0) == [[0, 1], [2], [3], [6], [5], [4]], tl.chain(ch, 1.0)
 assert tl.chain(ch, 1.0, gap_ms=1.0) == [[0, 1, 4], [2], [3], [6], [5]], tl.chain(ch, 1.0, gap_ms=1.0)
 alone = [[0], [2], [3], [1], [6], [5], [4]]
 assert tl.chain(ch, 1.0, jump_um=0) == alone and tl.chain(ch, 1.0, jump_um=500) == alone, tl.chain(ch, 1.0, 0, 500)
+# a pair created 3 ms before the old tip annihilates: joined only when early_ms allows it
+ov = [trk(0, 10, 0, 0, 1), trk(7, 10, 500, 0, -1), trk(7, 40, 500, 900, 1)]
+assert tl.chain(ov, 1.0) == [[0], [1], [2]] and tl.chain(ov, 1.0, early_ms=5) == [[0, 2], [1]], tl.chain(ov, 1.0, 0, 2000, 5)
+assert tl.chain(ov, 1.0, early_ms=2) == [[0], [1], [2]]
 ch[6].pop("charge")        # no charge (method A): joined by time and distance alone
 assert tl.chain(ch, 1.0) == [[0, 1, 6], [2], [3], [5], [4]], tl.chain(ch, 1.0)
 
@@ -263,6 +267,7 @@ bad("tips.py", P("one.h5"), want=("1 snapshot(s)", "at least 2"))
 bad("tips.py", P("spiral.h5"), "--t0", "500", want=("no snapshot to search",))
 bad("tips.py", P("spiral.h5"), "--r-um", "0", want=("--r-um must be > 0",))
 bad("tips.py", P("spiral.h5"), "--jump-um", "-1", want=("--jump-um must be >= 0",))
+bad("tips.py", P("spiral.h5"), "--jump-early-ms", "-1", want=("--jump-early-ms must be >= 0",))
 bad("tips.py", P("spiral.h5"), "--iso", "minus5", want=("--iso 'minus5'",))
 bad_sub("tips.py", P("spiral.h5"), "--bogus", want=("unrecognized arguments",))
 p = sub("tips.py", P("spiral.h5"), "--iso", "-30", "--method", "A")
