@@ -116,8 +116,8 @@ def parse(argv):
     ap.add_argument("--gap-ms", type=float, default=0.0,
                     help="linker: a track may miss tips for this long (ms, default 0)")
     ap.add_argument("--jump-um", type=float, default=2000.0,
-                    help="rotors: join a track to one starting within a snapshot of its end and this close "
-                         "(um, same charge; default 2000; 0: no joining)")
+                    help="rotors: join a track to one starting near its end (--jump-early-ms before to a "
+                         "snapshot after) and this close (um, same charge; default 2000; 0: no joining)")
     ap.add_argument("--jump-early-ms", type=float, default=5.0,
                     help="rotors: the continuing track may start up to this long before the old one ends "
                          "(ms, default 5: the pair is created before the old tip annihilates)")
