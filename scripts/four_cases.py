@@ -105,11 +105,15 @@ def flow(v):
     return f"{v:g}" if isinstance(v, float) else str(v)
 
 
+def s2_time(tree, path):
+    """The first S2 pulse time (ms) of a loaded pipeline."""
+    return min(stimulus_pulses(find_stimulus(tree, "s2", path)[1]))
+
+
 def small_s2(case):
     """The S2 time stored in the small pipeline of a case."""
     path = os.path.join(ROOT, SIZES["small"]["pipeline"].format(case=case))
-    tree = load_pipeline(path)
-    return min(stimulus_pulses(find_stimulus(tree, "s2", path)[1]))
+    return s2_time(load_pipeline(path), path)
 
 
 # ---- the runs ------------------------------------------------------------------
@@ -123,7 +127,7 @@ def plan(a, case):
     if cfg["derived"]:
         nx, ny = cfg["cells"]
         own = a.size == "full"        # the full pipelines hold their own (searched) S2
-        t_s2 = a.s2.get(case, min(stimulus_pulses(find_stimulus(tree, "s2", pipe)[1])) if own else small_s2(case))
+        t_s2 = a.s2.get(case, s2_time(tree, pipe) if own else small_s2(case))
         dur = a.duration or cfg["duration_ms"]
         fields = ["Vm", "SL"] if em else ["Vm"]
         probes = [{"label": lab, "cell": c, "fields": fields} for lab, c in probe_cells(nx, ny).items()]
@@ -343,8 +347,7 @@ def analyse_case(a, case, window_arg):
             for name in ("fibre_strain", "strain"):
                 if name in fields:
                     strain[name] = field_range(f, name, T["n"])
-    _, s2 = find_stimulus(tree, "s2", path)
-    t_s2 = min(stimulus_pulses(s2))
+    t_s2 = s2_time(tree, path)
     window = window_arg or (dur / 4.0, 3.0 * dur / 4.0)
     cls, facts = s2_search.classify_file(path)
     res = {"case": case, "file": path, "cells_x": T["nx"], "cells_y": T["ny"], "D_nS": D, "dt_ms": dt,

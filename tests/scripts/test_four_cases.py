@@ -214,7 +214,7 @@ for k in CASE:
     assert f"pipelines/tissue/{k}.yaml" in m and "time.duration_ms=4000" in m, m
     # full: the pipeline's own S2 (E.yaml's 205 ms; ER's from --s2), its region not overridden
     full_pipe = os.path.join(os.path.dirname(SCRIPTS), "pipelines", "tissue", f"{k}.yaml")
-    own = min(fc.stimulus_pulses(fc.find_stimulus(fc.load_pipeline(full_pipe), "s2", full_pipe)[1]))
+    own = fc.s2_time(fc.load_pipeline(full_pipe), full_pipe)
     assert f"stimuli.1.t_ms={130 if k == 'ER' else own:g}" in m and "stimuli.1.region" not in m, (k, m)
     assert "cell: 360300" in m and "cell: 120900" in m and "cell: 240600" in m, m     # probes 1, 5, 3
     assert ("mass_scale" in m) is False and ("mass_scale=10000" in x) is (k in ("M", "MR")), (k, x)
