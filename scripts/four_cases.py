@@ -21,9 +21,10 @@ Sizes (docs/results/tissue.md says what each shows):
          with the real-mass DEM (--coarse-dem: at E's cost, without strain).
   half takes the S2 times of the small pipelines (the S1 wave reaches the S2 band at
   the same time: CV scales with the tissue), full the S2 (time and region) of
-  pipelines/tissue/CASE.yaml, searched at full size for E and ER (E: 205 ms on fibres
-  0-899, the control tissue's re-entry needs the wider band; ER: 113 ms on fibres
-  0-599, rows 200-299, which keeps its rotor off the bottom border for 4 s;
+  pipelines/tissue/CASE.yaml, searched at full size for E and ER (E: 188 ms on fibres
+  0-899, rows 200-299, the control tissue's re-entry needs the wider band; ER: 113 ms
+  on fibres 0-599, rows 200-299; the higher band keeps both rotors off the bottom
+  border for 4 s;
   docs/results/tissue_s2.md; M and MR not yet), both unless --s2 CASE=MS.
 
 Measures per case (the study's section 3):
