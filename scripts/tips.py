@@ -117,7 +117,7 @@ def parse(argv):
                     help="linker: a track may miss tips for this long (ms, default 0)")
     ap.add_argument("--jump-um", type=float, default=2000.0,
                     help="rotors: join a track to one starting near its end (--jump-early-ms before to a "
-                         "snapshot after) and this close (um, same charge; default 2000; 0: no joining)")
+                         "snapshot + --gap-ms after) and this close (um, same charge; default 2000; 0: no joining)")
     ap.add_argument("--jump-early-ms", type=float, default=5.0,
                     help="rotors: the continuing track may start up to this long before the old one ends "
                          "(ms, default 5: the pair is created before the old tip annihilates)")
@@ -393,7 +393,7 @@ def print_text(res, a):
         if p["jump_um"] > 0:
             lr = [q for q in r["rotors"] if q["long"]]
             print(f"{m} rotors (tracks joined across tip jumps within {fmt(p['jump_um'])} um, starting up to "
-                  f"{fmt(p['jump_early_ms'])} ms before to a snapshot after the end): "
+                  f"{fmt(p['jump_early_ms'])} ms before to a snapshot + {fmt(p['gap_ms'])} ms after the end): "
                   f"{s['rotors']}, {s['rotors_long']} lasting over {fmt(p['min_life_ms'])} ms, "
                   f"{s['jumps_long']} jump(s) in those")
             if lr:
