@@ -12,6 +12,8 @@ cardem itself: the same pipelines, protocol (100 beats at 1 Hz, then beat
 
     /usr/bin/python3 scripts/calibrate_colman2013.py fit      # ~40 min on 2 cores
     /usr/bin/python3 scripts/calibrate_colman2013.py report   # targets at the committed set
+    /usr/bin/python3 scripts/calibrate_colman2013.py probe [--ik1 maleckar2009] g_K1=0.062,g_bNa=0.0015 ...
+                                                  # E/M0/M biomarkers at given points, no fit
 
 `fit` writes pipelines/params/ionic/colman2013/calibrated.yaml (values,
 objective and residuals in its comments) and out/calibration/fit.json;
@@ -434,6 +436,54 @@ def checks(args):
     return 0
 
 
+PROBE_MARKERS = (("V_rest", "mV"), ("APD90", "ms"), ("dVdt", "mV/ms"), ("short", "%"), ("Ca_peak", "uM"))
+
+
+def probe(args):
+    """Beat-101 biomarkers of E, M0 and M at given points of parameter space
+    (no fit): a measured map of where the cell can rest, e.g. with the
+    other IK1 form (--ik1 maleckar2009)."""
+    points = []
+    for spec in args.points:
+        vals = {}
+        for item in spec.split(","):
+            name, eq, v = item.partition("=")
+            try:
+                vals[name.strip()] = float(v)
+            except ValueError:
+                bad_input("point '%s': give NAME=VALUE[,NAME=VALUE...] with numbers (e.g. g_K1=0.062,g_bNa=0.0015)"
+                          % spec)
+            if not eq or not name.strip():
+                bad_input("point '%s': give NAME=VALUE[,NAME=VALUE...]" % spec)
+        points.append(vals)
+    extra = ("--set", "stages.ionic.ik1=%s" % args.ik1)
+    cases = ("E", "M0", "M")
+    header = ["ik1", "base"] + [p[0] for p in PARAMS] + \
+        ["%s_%s_%s" % (c, m, u.replace("/", "_per_").replace("%", "pct")) for c in cases for m, u in PROBE_MARKERS
+         if not (m == "short" and c == "E")]
+    rows = []
+    for vals in points:
+        with ThreadPoolExecutor(max_workers=2) as ex:
+            paths = dict(zip(cases, ex.map(lambda c: beat101(c, vals, args.out, args.beats, base=args.base,
+                                                             extra=extra), cases)))
+        b = {c: biomarkers(q) for c, q in paths.items()}
+        base = read_params(os.path.join(PARAMS_DIR, args.base + ".yaml"))
+        row = [args.ik1, args.base] + ["%.6g" % vals.get(n, base.get(n, PARAM[n][1])) for n, *_ in PARAMS]
+        row += ["%.4g" % b[c][m] for c in cases
+                for m, u in PROBE_MARKERS if not (m == "short" and c == "E")]
+        rows.append(row)
+        print(" ".join("%s=%s" % kv for kv in zip(header, row)), flush=True)
+    if args.csv:
+        with open(args.csv + ".part", "w") as f:
+            f.write("# calibrate_colman2013.py probe --ik1 %s --base %s %s\n"
+                    % (args.ik1, args.base, " ".join(args.points)))
+            f.write(",".join(header) + "\n")
+            for r in rows:
+                f.write(",".join(r) + "\n")
+        os.replace(args.csv + ".part", args.csv)
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -452,11 +502,21 @@ def main():
     r.add_argument("--out", default=os.path.join(ROOT, "out", "calibration"))
     c = sub.add_parser("checks", help="the checks not fitted to (C1-C8), reconstruction and calibrated")
     c.add_argument("--out", default=os.path.join(ROOT, "out", "calibration"))
+    pr = sub.add_parser("probe", help="E, M0, M biomarkers at given parameter points (no fit)")
+    pr.add_argument("points", nargs="+", metavar="NAME=V[,NAME=V...]",
+                    help="one point per argument, on top of --base (e.g. g_K1=0.062,g_bNa=0.0015)")
+    pr.add_argument("--ik1", default="crn1998", choices=("crn1998", "maleckar2009"),
+                    help="colman2013's IK1 form (default crn1998)")
+    pr.add_argument("--base", default="reconstruction", choices=("reconstruction", "calibrated"),
+                    help="parameter file under the point (default reconstruction)")
+    pr.add_argument("--beats", type=int, default=100, help="paced beats before the recorded one (default 100)")
+    pr.add_argument("--csv", help="also write the table to this CSV file")
+    pr.add_argument("--out", default=os.path.join(ROOT, "out", "calibration"))
     a = ap.parse_args()
     if not os.path.exists(CARDEM):
         sys.exit("%s missing: build first (bash scripts/build.sh)" % CARDEM)
     try:
-        return {"fit": fit, "report": report, "checks": checks}[a.cmd](a)
+        return {"fit": fit, "report": report, "checks": checks, "probe": probe}[a.cmd](a)
     except RuntimeError as e:  # a cardem run failed: its command and message, no traceback
         sys.exit("calibrate_colman2013.py: %s" % e)
 

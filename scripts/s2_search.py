@@ -283,6 +283,11 @@ class Runner:
         extra = self.sets(t_s2, self.duration(t_s2))
         if self.restore:
             extra += ["--restore", self.restore]
+        if self.a.trial_checkpoints:
+            # the trial's end state, so that a spiral trial can be continued
+            # (scripts/run_segments.sh with the same --set) instead of rerun
+            extra += ["--checkpoint", os.path.join(self.workdir, f"trial_{t_s2:g}.ckpt.h5"),
+                      "--checkpoint-every", f"{self.duration(t_s2):.10g}"]
         w0 = time.monotonic()
         self.cardem_run(extra, out, f"trial S2 = {t_s2:g} ms")
         wall = time.monotonic() - w0
@@ -347,10 +352,14 @@ def main(argv):
     ap.add_argument("--no-checkpoint", action="store_true", help="run every trial from t = 0")
     ap.add_argument("--workdir", help="parent of the temporary trial directory (default: system temp)")
     ap.add_argument("--keep", action="store_true", help="keep the trial directory")
+    ap.add_argument("--trial-checkpoints", action="store_true",
+                    help="each trial also writes its end state to trial_T.ckpt.h5 in the trial directory "
+                         "(implies --keep), to continue a spiral trial instead of rerunning it")
     ap.add_argument("--json", action="store_true", help="print one JSON document instead of text")
     add_rule_args(ap)
     a = ap.parse_args(argv)
     a.rules = rules_of(a)
+    a.keep = a.keep or a.trial_checkpoints
     if a.classify:
         cls, facts = classify_file(a.pipeline, s2_name=a.s2, rules=a.rules)
         if a.json:

@@ -73,6 +73,7 @@ enum {
     P_RATES,
     P_SIMD,
     P_TROPONIN,
+    P_IK1,
     /* Remodelling (factors on top of the cell type; 1 and 0 = control). */
     P_G_CAL_SCALE,
     P_G_TO_SCALE,
@@ -185,6 +186,12 @@ static const cardem_param_decl colman_params[P_COUNT] = {
     [P_RATES] = CRN_FAMILY_RATES_PARAM(RATES_DEFAULT),
     [P_SIMD] = CRN_FAMILY_SIMD_PARAM(1.0),
     [P_TROPONIN] = CRN_FAMILY_TROPONIN_PARAM,
+    [P_IK1] = {"ik1", CARDEM_PARAM_CHOICE, CRN1998_IK1_CRN, "1", 0.0, 1.0,
+               "IK1 form: crn1998 (eq. 35, as Colman 2013's public code) or "
+               "maleckar2009 (Nygren 1998 / Maleckar 2009, rectification "
+               "referenced to E_K; g_K1 then multiplies (Ko/1 mM)^0.4457, "
+               "Maleckar's 3.1 nS / 50 pF = 0.062 nS/pF); docs/models/calibration.md",
+               CRN1998_IK1_FORMS},
     [P_G_CAL_SCALE] = SCALE_PARAM("g_CaL_scale", "factor on g_CaL"),
     [P_G_TO_SCALE] = SCALE_PARAM("g_to_scale", "factor on g_to"),
     [P_G_KUR_SCALE] = SCALE_PARAM("g_Kur_scale", "factor on g_Kur"),
@@ -220,6 +227,7 @@ static int colman_create(const cardem_module_ctx *ctx, void **out)
     crn1998_params *p = &setup.p;
     crn1998_default_params(p);
     p->kv_form = CRN1998_KV_MALECKAR2009;
+    p->ik1_form = (int)v[P_IK1];
     p->Cm_pF = v[P_CM_PF];
     p->V_cell_um3 = v[P_V_CELL_UM3];
     p->g_Na = v[P_G_NA];
@@ -270,7 +278,7 @@ static const cardem_module_desc colman_desc = {
     .abi_major = CARDEM_ABI_MAJOR,
     .abi_minor = CARDEM_ABI_MINOR,
     .name = "colman2013",
-    .version = "1.5.0",
+    .version = "1.6.0",
     .stage = CARDEM_STAGE_IONIC,
     .summary = "Colman et al. 2013 human atrial cell (CRN base, Maleckar Ito/IKur, "
                "CRN Ca2+ handling; cell types and AF remodelling factors)",

@@ -155,6 +155,7 @@ void crn1998_default_params(crn1998_params *p)
     p->rate_table = 0;
     /* CRN-family options: the CRN values (no shift, factor 1). */
     p->kv_form = CRN1998_KV_CRN;
+    p->ik1_form = CRN1998_IK1_CRN;
     p->g_Kur = 0.0;
     p->Ito_act_shift_mV = 0.0;
     p->Ito_inact_shift_mV = 0.0;
@@ -358,6 +359,7 @@ void crn1998_consts_init(crn1998_consts *k, const crn1998_params *p)
      * in the order C evaluates it there, so the hoisting changes no bit. */
     k->RTF_mV = p->R * p->T_K / p->F;
     k->FRT = 1.0 / k->RTF_mV;
+    k->K1_Ko_factor = pow(p->Ko, 0.4457); /* Nygren 1998 Table 10 */
     k->half_RTF_mV = 0.5 * k->RTF_mV;
     k->V_i = 0.68 * p->V_cell_um3;
     k->V_up = 0.0552 * p->V_cell_um3;
@@ -555,8 +557,13 @@ double crn1998_eval_k(const crn1998_params *p, const crn1998_consts *k,
     }
     const double I_Na = p->g_Na * m * m * m * h * j * (V - E_Na); /* eq. 29 */
 
-    /* --- IK1, eq. 35. --- */
-    const double I_K1 = p->g_K1 * (V - E_K) / vf.d_K1;
+    /* --- IK1: CRN eq. 35, or Nygren 1998 / Maleckar 2009 (rectification
+     * about E_K + 3.6 mV; its (Ko/1 mM)^0.4457 is in k->K1_Ko_factor). --- */
+    const double I_K1 =
+        p->ik1_form == CRN1998_IK1_MALECKAR2009
+            ? p->g_K1 * k->K1_Ko_factor * (V - E_K) /
+                  (1.0 + exp(1.5 * (V - E_K + 3.6) * k->FRT))
+            : p->g_K1 * (V - E_K) / vf.d_K1;
 
     /* --- Ito and IKur: CRN eqs. 36, 41-42 or Maleckar et al. 2009. --- */
     double I_to, I_Kur;

@@ -79,6 +79,21 @@ typedef enum {
                                       each, constant g_Kur (Colman 2013) */
 } crn1998_kv_form;
 
+/** Formulation of the inward rectifier IK1. */
+typedef enum {
+    CRN1998_IK1_CRN = 0,         /**< CRN 1998 eq. 35: g_K1 (V - E_K) /
+                                      (1 + exp(0.07 (V + 80))), rectification
+                                      fixed in V (Colman 2013 public code) */
+    CRN1998_IK1_MALECKAR2009 = 1 /**< Nygren et al. 1998 (Circ Res 82:63,
+                                      Table 10) as kept by Maleckar et al. 2009
+                                      (Am J Physiol 297:H1398): g_K1 (Ko/1 mM)^0.4457
+                                      (V - E_K) / (1 + exp(1.5 (V - E_K + 3.6) F/RT)),
+                                      rectification referenced to E_K */
+} crn1998_ik1_form;
+
+/** The IK1 form names in crn1998_ik1_form order (choice parameter `ik1`). */
+#define CRN1998_IK1_FORMS "crn1998|maleckar2009"
+
 /** Time-stepping scheme of crn1998_step. Every scheme steps the buffered
  *  Ca2+ pools through their totals when step_ca_totals is set. */
 typedef enum {
@@ -170,6 +185,7 @@ typedef struct {
      * multiply the slope factor of that steady state. The Ito and IKur
      * shifts and k factors act in the Maleckar form only. */
     int kv_form;            /**< crn1998_kv_form of Ito and IKur */
+    int ik1_form;           /**< crn1998_ik1_form of IK1 (default CRN) */
     double g_Kur;           /**< IKur maximal conductance, nS/pF; Maleckar
                                  form only (CRN form: g_Kur_scale) */
     double Ito_act_shift_mV;   /**< Ito activation steady-state shift, mV */
@@ -212,6 +228,7 @@ typedef struct {
 typedef struct {
     double RTF_mV;        /**< R T / F, mV */
     double FRT;           /**< F / (R T), 1/mV */
+    double K1_Ko_factor;  /**< (Ko / 1 mM)^0.4457 of the Maleckar IK1, 1 */
     double half_RTF_mV;   /**< 0.5 R T / F (E_Ca), mV */
     double V_i, V_up, V_rel; /**< compartment volumes, um^3 */
     double NaK_sigma;     /**< 0.0365 sigma of INaK (eq. 59) */

@@ -187,7 +187,10 @@ static void eval4(const crn1998_params *p, const crn1998_consts *k, const v4d *y
     const v4d d_NaK = t.factor[3], e_gFV = t.factor[4];
 
     const v4d I_Na = p->g_Na * m * m * m * h * j * (V - E_Na); /* eq. 29 */
-    const v4d I_K1 = p->g_K1 * (V - E_K) / d_K1;                /* eq. 35 */
+    const v4d I_K1 = p->ik1_form == CRN1998_IK1_MALECKAR2009
+                         ? p->g_K1 * k->K1_Ko_factor * (V - E_K) /
+                               (1.0 + vexp(1.5 * (V - E_K + 3.6) * k->FRT))
+                         : p->g_K1 * (V - E_K) / d_K1; /* eq. 35 */
     v4d I_to, I_Kur;
     if (p->kv_form == CRN1998_KV_MALECKAR2009) {
         I_to = p->g_to * oa * oi * (V - E_K);

@@ -119,7 +119,7 @@ START_TEST(test_defaults)
 {
     const cardem_module_desc *d = cardem_module_descriptor();
     ck_assert_str_eq(d->name, "colman2013");
-    ck_assert_str_eq(d->version, "1.5.0");
+    ck_assert_str_eq(d->version, "1.6.0");
     ck_assert_int_eq(d->stage, CARDEM_STAGE_IONIC);
     crn1998_params p;
     colman_params(&p);
@@ -140,10 +140,57 @@ START_TEST(test_defaults)
     ck_assert_int_eq(ct->type, CARDEM_PARAM_CHOICE);
     ck_assert_str_eq(ct->choices, "RA|PM|CT|RAA|AVR|BB|LA|AS|LAA|PV");
     ck_assert_double_eq(ct->default_value, 0.0);
+    const cardem_param_decl *ik1 = &d->params[param_index(d, "ik1")];
+    ck_assert_int_eq(ik1->type, CARDEM_PARAM_CHOICE);
+    ck_assert_str_eq(ik1->choices, "crn1998|maleckar2009");
+    ck_assert_double_eq(ik1->default_value, p.ik1_form);
     for (size_t i = 0; i < d->n_params; ++i) {
         const cardem_param_decl *q = &d->params[i];
         ck_assert_msg(q->min <= q->default_value && q->default_value <= q->max,
                       "parameter %s default outside its range", q->name);
+    }
+}
+END_TEST
+
+/* IK1 of both forms against their published formulas, written out here
+ * from the papers (not from crn1998_model.c), over -120..+40 mV and at two
+ * Ki (E_K -91.6 and -84.6 mV at Ko 4.5): CRN 1998 eq. 35, and Nygren et al.
+ * 1998 Table 10 as Maleckar et al. 2009 keep it, g (Ko/1 mM)^0.4457 (V - E_K)
+ * / (1 + exp(1.5 (V - E_K + 3.6) F/RT)). Also where each rectifies: the
+ * outward peak of CRN's is fixed in V (near -70 mV at E_K -91.6), the
+ * Maleckar form's moves with E_K (22 mV above it). */
+START_TEST(test_ik1_forms)
+{
+    for (int form = 0; form < 2; ++form) {
+        crn1998_params p;
+        colman_params(&p);
+        p.ik1_form = form;
+        p.g_K1 = form ? 0.062 : 0.1;
+        const double RTF = p.R * p.T_K / p.F;
+        for (int ki = 0; ki < 2; ++ki) {
+            double y[CRN1998_N_STATES];
+            colman_initial_state(&p, y);
+            y[CRN1998_KI] = ki ? 100.0 : 139.0;
+            const double E_K = RTF * log(p.Ko / y[CRN1998_KI]);
+            double V_peak = 0.0, I_peak = -1e9;
+            for (double V = -120.0; V <= 40.0; V += 0.25) {
+                y[CRN1998_V] = V;
+                crn1998_eval_out o;
+                crn1998_currents c;
+                crn1998_eval(&p, y, 0.0, 0.0, 0.0, &o, &c);
+                const double ref =
+                    form ? p.g_K1 * pow(p.Ko, 0.4457) * (V - E_K) /
+                               (1.0 + exp(1.5 * (V - E_K + 3.6) / RTF))
+                         : p.g_K1 * (V - E_K) / (1.0 + exp(0.07 * (V + 80.0)));
+                ck_assert_msg(fabs(c.I_K1 - ref) <= 1e-13 * fmax(1.0, fabs(ref)),
+                              "IK1 form %d at %g mV: %.17g, formula %.17g", form, V, c.I_K1, ref);
+                if (c.I_K1 > I_peak) { I_peak = c.I_K1; V_peak = V; }
+            }
+            if (form)
+                ck_assert_double_le(fabs(V_peak - E_K - 22.0), 1.5);
+            else if (!ki)
+                ck_assert_double_le(fabs(V_peak + 70.5), 1.5);
+        }
     }
 }
 END_TEST
@@ -470,6 +517,7 @@ static Suite *colman2013_suite(void)
     TCase *tc = tcase_create("stability");
     tcase_set_timeout(tc, 280); /* per test; ctest allows 300 s for all: a loaded machine, not the code, was what timed out at 120 */
     tcase_add_test(tc, test_defaults);
+    tcase_add_test(tc, test_ik1_forms);
     tcase_add_test(tc, test_pacing_4hz);
     tcase_add_test(tc, test_s1s2);
     tcase_add_test(tc, test_singular_points);

@@ -46,7 +46,11 @@ static void configure(const char *model, crn1998_params *p, double y0[CRN1998_N_
         crn1998_initial_state(y0);
         return;
     }
-    if (!strcmp(model, "colman")) colman_params(p); else af3_params(p);
+    if (!strncmp(model, "colman_af3", 10)) af3_params(p); else colman_params(p);
+    if (strstr(model, "_ik1m")) { /* the Maleckar 2009 IK1 (colman2013 `ik1: maleckar2009`) */
+        p->ik1_form = CRN1998_IK1_MALECKAR2009;
+        p->g_K1 = 0.062;
+    }
     colman_initial_state(p, y0);
 }
 
@@ -204,6 +208,8 @@ static const simd_bound simd_bounds[] = {
     {"colman", 1e-9, 1e-11, 1e-10, 1e-11},
     /* measured: -5.7e-14, -1.4e-14, 0, -1.8e-15 */
     {"colman_af3", 1e-9, 1e-11, 1e-10, 1e-11},
+    /* measured (colman2013 with `ik1: maleckar2009`, g_K1 0.062): -3.8e-12, -4.3e-14, -1.9e-12, -3.9e-14 */
+    {"colman_ik1m", 1e-9, 1e-11, 1e-10, 1e-11},
 };
 
 START_TEST(test_simd_biomarkers)
