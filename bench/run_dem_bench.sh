@@ -183,9 +183,12 @@ max_rss_kb=%M' "$CARDEM" "$@" >"$log" 2>&1 &
 
 # ---- the scene at the chosen size ----------------------------------------------
 DUR=$($PY -c "print(f'{$STEPS * 0.02:.10g}')")
-SIZE_SETS=()
+# No probes: M.yaml's probe cells lie outside a reduced tissue, and its
+# fibre_strain probes do not exist with static_grid (throughput is measured
+# on the whole step; five probes cost nothing against it).
+SIZE_SETS=(--set 'probes=[]')
 if [ "$NX" != 1200 ] || [ "$NY" != 400 ]; then
-    SIZE_SETS=(--set "tissue.cells_x=$NX" --set "tissue.cells_y=$NY"
+    SIZE_SETS+=(--set "tissue.cells_x=$NX" --set "tissue.cells_y=$NY"
         --set "stimuli.0.region.y_cells=[$((NY - NY * 15 / 400)), $NY]"
         --set "stimuli.1.region.x_cells=[0, $((NX / 2))]" --set "stimuli.1.region.y_cells=[$((NY / 4)), $((NY / 2))]")
 fi
