@@ -5,8 +5,9 @@
 # from the single cell paced 100 beats at 1 Hz (scripts/make-initial-states.sh).
 # S1 at t = 1 ms to the top 15 rows (2 nA, 2 ms); S2 to the left half of the middle band
 # (fibres 0-599, rows 200-299: tissue below it lets the broken front curl under
-# it) at 113 ms: one clockwise rotor about a core near (6.8, 19) mm for the whole
-# 4 s (docs/results/tissue_s2.md). The band at rows 100-199 (S2 130 ms, found by
+# it) at 112 ms, searched at full size with the calibrated cell (issue 17): one
+# clockwise rotor about a core near (6.6, 20) mm for the whole run (the
+# reconstruction's 113 ms did the same for 4 s; docs/results/tissue_s2.md). The band at rows 100-199 (S2 130 ms, found by
 # scripts/s2_search.py on the half-size analogue) re-enters too, but its core
 # starts 8 mm from the bottom border, drifts into it and ends at 1559 ms.
 description: tissue ER, electrical only, AF remodelling set AF3
@@ -19,7 +20,7 @@ stages:
   analysis: {module: activation}
 stimuli:
   - {name: s1, t_ms: 1, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [385, 400]}}
-  - {name: s2, t_ms: 113, duration_ms: 2, amplitude_nA: 2, region: {x_cells: [0, 600], y_cells: [200, 300]}}
+  - {name: s2, t_ms: 112, duration_ms: 2, amplitude_nA: 2, region: {x_cells: [0, 600], y_cells: [200, 300]}}
 # Probes 1-5 (Fig 2(d) labels; the paper does not give their places): 3 the centre
 # (fibre 600, row 200), 1 and 2 the centres of the upper-left and upper-right
 # quarters (fibres 300 / 900, row 300), 4 and 5 of the lower ones (row 100);
