@@ -3,7 +3,8 @@
 # seeded random offset per fibre, 9-particle clumps, bonds at gap <= 0.25 r),
 # gap junctions D = 600 nS per neighbouring pair on the static grid, cells
 # from the single cell paced 100 beats at 1 Hz (scripts/make-initial-states.sh).
-# S1 at t = 1 ms to the top 15 rows (2 nA, 2 ms); S2 at 188 ms to the left three
+# S1 at t = 1 ms to the top 15 rows (2 nA, 2 ms); S2 at 194 ms (searched at full
+# size with the calibrated cell, issue 17; the reconstruction's was 188 ms) to the left three
 # quarters of the middle band (fibres 0-899, rows 200-299): the wave that curls
 # under the band has 14.4 mm to cross before it reaches the left edge, long
 # enough for the band to recover and the wave to re-enter it (with fibres 0-599,
@@ -21,7 +22,7 @@ stages:
   analysis: {module: activation}
 stimuli:
   - {name: s1, t_ms: 1, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [385, 400]}}
-  - {name: s2, t_ms: 188, duration_ms: 2, amplitude_nA: 2, region: {x_cells: [0, 900], y_cells: [200, 300]}}
+  - {name: s2, t_ms: 194, duration_ms: 2, amplitude_nA: 2, region: {x_cells: [0, 900], y_cells: [200, 300]}}
 # Probes 1-5 (Fig 2(d) labels; the paper does not give their places): 3 the centre
 # (fibre 600, row 200), 1 and 2 the centres of the upper-left and upper-right
 # quarters (fibres 300 / 900, row 300), 4 and 5 of the lower ones (row 100);
