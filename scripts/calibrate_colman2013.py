@@ -138,9 +138,9 @@ def beat101(case, values, out, beats=100, af="control", base="reconstruction", p
     return beat
 
 
-def evaluate(values, out, cases=("E", "M", "M0"), beats=100):
+def evaluate(values, out, cases=("E", "M", "M0"), beats=100, base="reconstruction", extra=()):
     with ThreadPoolExecutor(max_workers=2) as ex:
-        paths = dict(zip(cases, ex.map(lambda c: beat101(c, values, out, beats), cases)))
+        paths = dict(zip(cases, ex.map(lambda c: beat101(c, values, out, beats, base=base, extra=extra), cases)))
     return {c: biomarkers(p) for c, p in paths.items()}
 
 
@@ -458,19 +458,15 @@ def probe(args):
         points.append(vals)
     extra = ("--set", "stages.ionic.ik1=%s" % args.ik1)
     cases = ("E", "M0", "M")
+    columns = [(c, m, u) for c in cases for m, u in PROBE_MARKERS if not (m == "short" and c == "E")]
     header = ["ik1", "base"] + [p[0] for p in PARAMS] + \
-        ["%s_%s_%s" % (c, m, u.replace("/", "_per_").replace("%", "pct")) for c in cases for m, u in PROBE_MARKERS
-         if not (m == "short" and c == "E")]
+        ["%s_%s_%s" % (c, m, u.replace("/", "_per_").replace("%", "pct")) for c, m, u in columns]
+    base = read_params(os.path.join(PARAMS_DIR, args.base + ".yaml"))
     rows = []
     for vals in points:
-        with ThreadPoolExecutor(max_workers=2) as ex:
-            paths = dict(zip(cases, ex.map(lambda c: beat101(c, vals, args.out, args.beats, base=args.base,
-                                                             extra=extra), cases)))
-        b = {c: biomarkers(q) for c, q in paths.items()}
-        base = read_params(os.path.join(PARAMS_DIR, args.base + ".yaml"))
+        b = evaluate(vals, args.out, cases, args.beats, base=args.base, extra=extra)
         row = [args.ik1, args.base] + ["%.6g" % vals.get(n, base.get(n, PARAM[n][1])) for n, *_ in PARAMS]
-        row += ["%.4g" % b[c][m] for c in cases
-                for m, u in PROBE_MARKERS if not (m == "short" and c == "E")]
+        row += ["%.4g" % b[c][m] for c, m, _ in columns]
         rows.append(row)
         print(" ".join("%s=%s" % kv for kv in zip(header, row)), flush=True)
     if args.csv:
