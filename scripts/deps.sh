@@ -7,7 +7,7 @@
 #           without it that test skips)
 set -euo pipefail
 pkgs=(gcc make cmake pkg-config libyaml-dev libgsl-dev libhdf5-dev check
-      python3 python3-numpy python3-h5py python3-matplotlib python3-scipy python3-yaml git)
+      python3 python3-numpy python3-h5py python3-matplotlib python3-scipy python3-yaml git libsuitesparse-dev)
 [ "${1:-}" = "--test" ] && pkgs+=(paraview python3-paraview lammps)
 missing=()
 for p in "${pkgs[@]}"; do

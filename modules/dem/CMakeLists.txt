@@ -3,8 +3,13 @@ cardem_add_module(static_grid SOURCES static_grid.c)
 # The 2-D bonded-particle DEM kernel (dem_kernel.h): a static library for
 # the `dem` module and tests/dem. PIC (set project-wide) so it links into
 # a module shared object.
-add_library(cardem_dem_kernel STATIC dem_kernel.c)
+# dem_implicit.c is its implicit step, whose linear solves use SuiteSparse
+# CHOLMOD (Debian libsuitesparse-dev).
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+add_library(cardem_dem_kernel STATIC dem_kernel.c dem_implicit.c)
 target_include_directories(cardem_dem_kernel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(cardem_dem_kernel PUBLIC m)
+target_include_directories(cardem_dem_kernel SYSTEM PRIVATE ${CHOLMOD_INCLUDE_DIR})
+target_link_libraries(cardem_dem_kernel PUBLIC m ${CHOLMOD_LIBRARY})
 # The mechanics-stage module built on the kernel (docs/models/dem.md, "The dem module").
 cardem_add_module(dem SOURCES dem.c LIBS cardem_dem_kernel)

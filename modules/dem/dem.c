@@ -22,6 +22,7 @@
  * density rho * t with the effective thickness t = V_cell / A_union. */
 #include <cardem/module.h>
 
+#include "dem_implicit.h"
 #include "dem_kernel.h"
 
 #include <math.h>
@@ -55,10 +56,18 @@ enum {
     P_LOAD_TOP,
     P_MAX_SQUEEZE,
     P_STABILITY,
+    P_SCHEME,
+    P_RHO_INF,
+    P_SOLVER,
+    P_NEWTON_TOL,
+    P_NEWTON_MAX,
+    P_REFACTOR,
+    P_PCG_RTOL,
     P_COUNT
 };
 
 enum { STRAIN_CELL = 0, STRAIN_FIBRE = 1 };
+enum { SCHEME_EXPLICIT = 0, SCHEME_IMPLICIT = 1 };
 
 static const cardem_param_decl params[P_COUNT] = {
     [P_DENSITY] = {"density", CARDEM_PARAM_REAL, 1.06, "g/cm^3", 0.1, 10.0,
@@ -114,6 +123,30 @@ static const cardem_param_decl params[P_COUNT] = {
     [P_STABILITY] = {"stability", CARDEM_PARAM_CHOICE, 0.0, "1", 0.0, 1.0,
                      "a DEM step above the critical step: refuse, or warn and run (for measuring the limit)",
                      "refuse|warn"},
+    [P_SCHEME] = {"scheme", CARDEM_PARAM_CHOICE, 0.0, "1", 0.0, 1.0,
+                  "explicit: velocity Verlet, step below the critical step (the reference); implicit: "
+                  "generalized-alpha with Newton iterations, step set by accuracy (docs/models/dem.md)",
+                  "explicit|implicit"},
+    [P_RHO_INF] = {"rho_inf", CARDEM_PARAM_REAL, 1.0, "1", 0.0, 1.0,
+                   "implicit: spectral radius at an infinite step (1: Newmark average acceleration, no numerical "
+                   "damping; lower damps the modes the step does not resolve)",
+                   NULL},
+    [P_SOLVER] = {"solver", CARDEM_PARAM_CHOICE, 0.0, "1", 0.0, 1.0,
+                  "implicit: linear solves by a CHOLMOD Cholesky factor reused for refactor_every steps, or by "
+                  "block-Jacobi conjugate gradients",
+                  "cholmod|pcg"},
+    [P_NEWTON_TOL] = {"newton_tol_um", CARDEM_PARAM_REAL, 1e-6, "um", 1e-14, 1.0,
+                      "implicit: a step has converged when the largest Newton correction (rotations times L0/2) is "
+                      "below this",
+                      NULL},
+    [P_NEWTON_MAX] = {"newton_max_iter", CARDEM_PARAM_INT, 30.0, "1", 1.0, 1000.0,
+                      "implicit: Newton corrections per step before the run stops with an error", NULL},
+    [P_REFACTOR] = {"refactor_every", CARDEM_PARAM_INT, 100.0, "1", 1.0, 1e9,
+                    "implicit, cholmod: a new factor every this many mechanics steps (counted from t = 0, so a run "
+                    "restored at such a step repeats the same bits)",
+                    NULL},
+    [P_PCG_RTOL] = {"pcg_rtol", CARDEM_PARAM_REAL, 1e-8, "1", 1e-15, 0.1,
+                    "implicit, pcg: relative residual of each linear solve", NULL},
 };
 
 static const cardem_field_decl fields[] = {
@@ -134,6 +167,8 @@ typedef struct {
     size_t n, nx, ny, nb;
     unsigned np;
     dem_system *s;
+    dem_implicit *imp;    /* scheme implicit */
+    int scheme;
     dem_par par;
     double h;             /* DEM step (ms) */
     int substeps;
@@ -350,6 +385,18 @@ static void dem_destroy(void *inst)
     dem_inst *m = inst;
     if (!m)
         return;
+    if (m->imp) {
+        const dem_implicit_stats *st = dem_implicit_get_stats(m->imp);
+        if (st->steps > 0)
+            m->host->log(m->hctx, CARDEM_LOG_INFO,
+                         "implicit: %ld steps, %ld Newton corrections (%.2f per step, at most %d), %ld "
+                         "factorizations (%.3g entries), %ld PCG iterations; wall s: assemble %.3g, factor %.3g, "
+                         "solve %.3g, residual %.3g",
+                         st->steps, st->newton_total, (double)st->newton_total / (double)st->steps, st->newton_max,
+                         st->factorizations, st->nnz_factor, st->pcg_total, st->t_assemble_s, st->t_factor_s,
+                         st->t_solve_s, st->t_residual_s);
+        dem_implicit_free(m->imp);
+    }
     dem_free(m->s);
     free(m->L_cur);
     free(m->r_cur);
@@ -467,8 +514,31 @@ static int dem_create_op(const cardem_module_ctx *ctx, void **out)
         dem_destroy(m);
         return H->error(hc, rc, "out of memory");
     }
+    m->scheme = (int)v[P_SCHEME];
     dem_step_limit e = damped_critical_step(m->s);
-    if (m->h > e.dt && v[P_STABILITY] != 0.0)
+    if (m->scheme == SCHEME_IMPLICIT && m->substeps != 1) {
+        int sub = m->substeps;
+        dem_destroy(m);
+        return H->error(hc, CARDEM_EINVAL,
+                        "scheme implicit takes one step per mechanics step (substeps %d given): set substeps 1 and "
+                        "the step with every_steps (step = dt_ms x every_steps)",
+                        sub);
+    }
+    if (m->scheme == SCHEME_IMPLICIT) {
+        dem_implicit_opts io = dem_implicit_defaults();
+        io.rho_inf = v[P_RHO_INF];
+        io.solver = (int)v[P_SOLVER] == 1 ? DEM_SOLVE_PCG : DEM_SOLVE_CHOLMOD;
+        io.tol_um = v[P_NEWTON_TOL];
+        io.lever_um = 0.5 * m->L0;
+        io.max_iter = (int)v[P_NEWTON_MAX];
+        io.refactor_every = (long)v[P_REFACTOR];
+        io.pcg_rtol = v[P_PCG_RTOL];
+        char why[256] = "";
+        if ((rc = dem_implicit_create(m->s, &io, &m->imp, why, sizeof why))) {
+            dem_destroy(m);
+            return H->error(hc, rc, "implicit mechanics: %s", why);
+        }
+    } else if (m->h > e.dt && v[P_STABILITY] != 0.0)
         H->log(hc, CARDEM_LOG_WARN, "DEM step %g ms exceeds the critical step estimate %.4g ms; running anyway "
                "(stability: warn)", m->h, e.dt);
     else if (m->h > e.dt) {
@@ -522,9 +592,10 @@ static int dem_create_op(const cardem_module_ctx *ctx, void **out)
     H->log(hc, CARDEM_LOG_INFO,
            "DEM: %zu clumps, %zu bonds; kn %.4g pN/um, ks %.4g pN/um (E %g kPa along the fibre, affine), "
            "cell mass %.4g ng (run with x %g mass scaling; thickness %.4g um); critical step %.4g ms (%s, cell "
-           "%zu), DEM step %g ms, every %ld electrical step(s)",
+           "%zu), %s DEM step %g ms, every %ld electrical step(s)",
            m->n, m->nb, kn, ratio * kn, v[P_E_KPA], m->s->mass[0] / m->mass_scale, m->mass_scale, m->thickness, e.dt,
-           e.rotation ? "rotation" : "translation", e.body, m->h, m->every);
+           e.rotation ? "rotation" : "translation", e.body, m->scheme == SCHEME_IMPLICIT ? "implicit" : "explicit",
+           m->h, m->every);
     if ((rc = H->publish_graph(hc, &m->graph))) {
         dem_destroy(m);
         return rc;
@@ -689,7 +760,14 @@ static int equilibrate(dem_inst *m)
         return CARDEM_OK;
     }
     while (T < m->eq_ms) {
-        dem_step(m->s, m->h, &m->par);
+        if (m->imp) {
+            long got = dem_implicit_step(m->imp, m->s, m->h, steps, &m->par);
+            if (got < 0)
+                return m->host->error(m->hctx, (int)-got, "equilibration, implicit step %ld: %s", steps,
+                                      dem_implicit_why(m->imp));
+        } else {
+            dem_step(m->s, m->h, &m->par);
+        }
         T += m->h;
         steps++;
         KE = dem_kinetic_energy(m->s) / (double)m->n;
@@ -783,10 +861,14 @@ static int dem_step_op(void *inst, double t_ms, double dt_ms)
 {
     dem_inst *m = inst;
     /* Multi-rate: the step index from the time (stateless, so a restored
-     * run keeps the phase); on a mechanics step the DEM advances every_steps
-     * electrical steps at once from the SL of now, and the fields hold
-     * until the next one. */
-    if (m->every > 1 && llround(t_ms / m->dt_e) % m->every != 0) {
+     * run keeps the phase). The mechanics runs on the electrical steps that
+     * end on a multiple of every_steps dt and advances the DEM over the
+     * every_steps dt that end there, to the cells' lengths of that end (the
+     * myofilament ran before it in this step): an implicit step is driven
+     * by the SL of its own end time, and the fields are current at each
+     * mechanics step's end. They hold until the next one. */
+    long end_index = llround((t_ms + dt_ms) / m->dt_e);
+    if (m->every > 1 && end_index % m->every != 0) {
         /* The cell's own strain comes from its SL, not from the DEM: it
          * stays current on every step, so the SAC (strain_source cell) sees
          * the same as with every_steps 1. */
@@ -794,16 +876,27 @@ static int dem_step_op(void *inst, double t_ms, double dt_ms)
             return m->host->parallel_for(m->hctx, m->n, cell_strain_range, m);
         return CARDEM_OK;
     }
-    double span = dt_ms * (double)m->every;
-    int rc = apply_shapes(m, t_ms);
+    double t_end = t_ms + dt_ms;
+    int rc = apply_shapes(m, t_end);
     if (rc)
         return rc;
     size_t broke = 0;
-    for (int k = 0; k < m->substeps; k++)
-        broke += dem_step(m->s, m->h, &m->par);
-    if (broke && (rc = bonds_broke(m, t_ms + span)))
+    if (m->imp) {
+        long index = end_index / m->every - 1; /* mechanics steps since t = 0 */
+        long got = dem_implicit_step(m->imp, m->s, m->h, index, &m->par);
+        if (got < 0)
+            return m->host->error(m->hctx, (int)-got,
+                                  "implicit mechanics, step from %g to %g ms: %s; lower every_steps (a smaller "
+                                  "step) or raise newton_max_iter",
+                                  t_end - m->h, t_end, dem_implicit_why(m->imp));
+        broke = (size_t)got;
+    } else {
+        for (int k = 0; k < m->substeps; k++)
+            broke += dem_step(m->s, m->h, &m->par);
+    }
+    if (broke && (rc = bonds_broke(m, t_end)))
         return rc;
-    return write_fields(m, t_ms + span);
+    return write_fields(m, t_end);
 }
 
 static size_t dem_states(void *inst, cardem_state_array *out)
@@ -823,6 +916,12 @@ static size_t dem_states(void *inst, cardem_state_array *out)
     for (size_t i = 0; i < nbody; i++, k++)
         if (out)
             out[k] = (cardem_state_array){body[i].name, body[i].unit, body[i].data, m->n, 1};
+    if (m->imp) { /* the scheme's accelerations a_n */
+        static const char *name[3] = {"ax", "ay", "alpha"}, *unit[3] = {"um/ms^2", "um/ms^2", "rad/ms^2"};
+        for (int c = 0; c < 3; c++, k++)
+            if (out)
+                out[k] = (cardem_state_array){name[c], unit[c], dem_implicit_acc(m->imp, c), m->n, 1};
+    }
     if (m->nb) {
         if (out) {
             out[k] = (cardem_state_array){"bond_us", "um", s->us, m->nb, 0};
@@ -855,6 +954,8 @@ static int dem_restored(void *inst)
                                   r);
         put_shape(m, c, L, r);
     }
+    if (m->imp)
+        dem_implicit_set_acc_valid(m->imp);
     int rc = rebuild_graph(m);
     if (rc)
         return rc;

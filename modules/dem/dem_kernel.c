@@ -244,7 +244,7 @@ int dem_add_props(dem_system *s, const dem_bond_props *p)
     return (int)s->n_props++;
 }
 
-static void place_particles(dem_system *s, size_t b)
+void dem_place_body(dem_system *s, size_t b)
 {
     double c = cos(s->theta[b]), sn = sin(s->theta[b]);
     for (uint32_t p = s->pstart[b]; p < s->pstart[b + 1]; p++) {
@@ -294,7 +294,7 @@ long dem_add_body(dem_system *s, double x, double y, double mass, double inertia
     s->pstart[b] = (uint32_t)p0;
     s->pstart[b + 1] = (uint32_t)(p0 + n);
     s->n_bodies = b + 1;
-    place_particles(s, b);
+    dem_place_body(s, b);
     return (long)b;
 }
 
@@ -427,7 +427,7 @@ static void loop_kick_drift(void *arg, size_t b0, size_t b1)
             s->px[p0] = s->x[b];
             s->py[p0] = s->y[b];
         } else {
-            place_particles(s, b);
+            dem_place_body(s, b);
         }
     }
 }
@@ -445,17 +445,11 @@ static void loop_bonds(void *arg, size_t k0, size_t k1)
             continue;
         }
         const dem_bond_props *P = &s->props[s->btype[k]];
-        uint32_t i = s->bi[k], j = s->bj[k], A = s->pbody[i], B = s->pbody[j];
-        double dx = s->px[j] - s->px[i], dy = s->py[j] - s->py[i], d = sqrt(dx * dx + dy * dy);
-        double nx = 1.0, ny = 0.0;
-        if (d > 0.0) {
-            nx = dx / d;
-            ny = dy / d;
-        }
-        double tx = -ny, ty = nx;
-        double g = d - s->radius[i] - s->radius[j], li = s->radius[i] + 0.5 * g;
-        double cx = s->px[i] + li * nx, cy = s->py[i] + li * ny;
-        double rax = cx - s->x[A], ray = cy - s->y[A], rbx = cx - s->x[B], rby = cy - s->y[B];
+        uint32_t A = s->pbody[s->bi[k]], B = s->pbody[s->bj[k]];
+        dem_bond_geom G;
+        dem_bond_geometry(s, k, &G);
+        double nx = G.nx, ny = G.ny, tx = G.tx, ty = G.ty, g = G.g;
+        double rax = G.rax, ray = G.ray, rbx = G.rbx, rby = G.rby;
         double vrx = (s->vx[B] - s->omega[B] * rby) - (s->vx[A] - s->omega[A] * ray);
         double vry = (s->vy[B] + s->omega[B] * rbx) - (s->vy[A] + s->omega[A] * rax);
         double vn = vrx * nx + vry * ny, vt = vrx * tx + vry * ty;
@@ -468,22 +462,28 @@ static void loop_bonds(void *arg, size_t k0, size_t k1)
             atomic_fetch_add_explicit(&L->broke, 1, memory_order_relaxed);
             continue;
         }
-        if (P->beta_n > 0.0 || P->beta_s > 0.0) {
-            double im = s->inv_mc[A] + s->inv_mc[B];
-            if (im > 0.0) {
-                double mc = 1.0 / im;
-                fn -= 2.0 * P->beta_n * sqrt(mc * P->kn) * vn;
-                fs -= 2.0 * P->beta_s * sqrt(mc * P->ks) * vt;
-            }
-        }
-        double Fx = fn * nx + fs * tx, Fy = fn * ny + fs * ty;
-        s->bfn[k] = fn;
-        s->bfs[k] = fs;
-        s->bfx[k] = Fx;
-        s->bfy[k] = Fy;
-        s->btb[k] = rbx * Fy - rby * Fx;
-        s->bta[k] = -(rax * Fy - ray * Fx);
+        dem_bond_finish(s, k, P, A, B, &G, fn, fs, vn, vt);
     }
+}
+
+void dem_gather_body(dem_system *s, size_t b)
+{
+    double Fx = s->ext_fx[b], Fy = s->ext_fy[b], T = s->ext_torque[b];
+    for (uint32_t q = s->boff[b]; q < s->boff[b + 1]; q++) {
+        uint32_t r = s->bref[q], k = r >> 1;
+        if (r & 1u) {
+            Fx += s->bfx[k];
+            Fy += s->bfy[k];
+            T += s->btb[k];
+        } else {
+            Fx -= s->bfx[k];
+            Fy -= s->bfy[k];
+            T += s->bta[k];
+        }
+    }
+    s->fx[b] = Fx;
+    s->fy[b] = Fy;
+    s->torque[b] = T;
 }
 
 /* Each body gathers its bonds in increasing bond order; second half kick. */
@@ -493,45 +493,30 @@ static void loop_gather_kick(void *arg, size_t b0, size_t b1)
     dem_system *s = L->s;
     double hh = 0.5 * L->h;
     for (size_t b = b0; b < b1; b++) {
-        double Fx = s->ext_fx[b], Fy = s->ext_fy[b], T = s->ext_torque[b];
-        for (uint32_t q = s->boff[b]; q < s->boff[b + 1]; q++) {
-            uint32_t r = s->bref[q], k = r >> 1;
-            if (r & 1u) {
-                Fx += s->bfx[k];
-                Fy += s->bfy[k];
-                T += s->btb[k];
-            } else {
-                Fx -= s->bfx[k];
-                Fy -= s->bfy[k];
-                T += s->bta[k];
-            }
-        }
-        s->fx[b] = Fx;
-        s->fy[b] = Fy;
-        s->torque[b] = T;
-        s->vx[b] += hh * Fx * s->inv_mx[b];
-        s->vy[b] += hh * Fy * s->inv_my[b];
-        s->omega[b] += hh * T * s->inv_I[b];
+        dem_gather_body(s, b);
+        s->vx[b] += hh * s->fx[b] * s->inv_mx[b];
+        s->vy[b] += hh * s->fy[b] * s->inv_my[b];
+        s->omega[b] += hh * s->torque[b] * s->inv_I[b];
     }
 }
 
-static void run_loop(const dem_par *par, size_t n, dem_range_fn fn, loop_ctx *L)
+void dem_run(const dem_par *par, size_t n, dem_range_fn fn, void *arg)
 {
     if (n == 0)
         return;
     if (par && par->fn)
-        par->fn(par->ctx, n, fn, L);
+        par->fn(par->ctx, n, fn, arg);
     else
-        fn(L, 0, n);
+        fn(arg, 0, n);
 }
 
 static size_t evaluate(dem_system *s, double h, const dem_par *par)
 {
     loop_ctx L = {.s = s, .h = h};
     atomic_init(&L.broke, 0);
-    run_loop(par, s->n_bodies, loop_kick_drift, &L);
-    run_loop(par, s->n_bonds, loop_bonds, &L);
-    run_loop(par, s->n_bodies, loop_gather_kick, &L);
+    dem_run(par, s->n_bodies, loop_kick_drift, &L);
+    dem_run(par, s->n_bonds, loop_bonds, &L);
+    dem_run(par, s->n_bodies, loop_gather_kick, &L);
     size_t broke = atomic_load(&L.broke);
     s->n_broken += broke;
     return broke;
@@ -693,5 +678,5 @@ void dem_set_shape(dem_system *s, size_t body, const double *lxy, double radius,
     }
     s->inertia[body] = inertia;
     set_inverses(s, body);
-    place_particles(s, body);
+    dem_place_body(s, body);
 }

@@ -225,6 +225,74 @@ void dem_refresh_forces(dem_system *s, const dem_par *par);
 /* Running                                                            */
 /* ---------------------------------------------------------------- */
 
+/* Pieces shared by the explicit and the implicit step (dem_implicit.c). */
+
+/** Run fn over [0, n) with par (serially when par or par->fn is NULL). */
+void dem_run(const dem_par *par, size_t n, dem_range_fn fn, void *arg);
+/** Place body b's particles from its pose (x, y, theta) and their offsets. */
+void dem_place_body(dem_system *s, size_t b);
+/** fx, fy, torque of body b: external load plus its bonds' last force
+ *  records, summed in increasing bond order (the same bits on any split). */
+void dem_gather_body(dem_system *s, size_t b);
+
+/** Geometry of bond k at the particles' current positions: unit normal n
+ *  (from particle i to j; (1, 0) when they coincide), tangent t = (-n_y,
+ *  n_x), surface gap g, lever arms r_A, r_B from the bodies' centres to the
+ *  contact point x_c = p_i + (R_i + g/2) n, and r x n of each (the contact
+ *  lies on the line of centres, so r x n is also the particle's l x n). */
+typedef struct {
+    double nx, ny, tx, ty, g;
+    double rax, ray, rbx, rby;
+    double ran, rbn; /* r_A x n, r_B x n */
+} dem_bond_geom;
+
+static inline void dem_bond_geometry(const dem_system *s, size_t k, dem_bond_geom *G)
+{
+    uint32_t i = s->bi[k], j = s->bj[k], A = s->pbody[i], B = s->pbody[j];
+    double dx = s->px[j] - s->px[i], dy = s->py[j] - s->py[i], d = __builtin_sqrt(dx * dx + dy * dy);
+    double nx = 1.0, ny = 0.0;
+    if (d > 0.0) {
+        nx = dx / d;
+        ny = dy / d;
+    }
+    G->nx = nx;
+    G->ny = ny;
+    G->tx = -ny;
+    G->ty = nx;
+    G->g = d - s->radius[i] - s->radius[j];
+    double li = s->radius[i] + 0.5 * G->g, cx = s->px[i] + li * nx, cy = s->py[i] + li * ny;
+    G->rax = cx - s->x[A];
+    G->ray = cy - s->y[A];
+    G->rbx = cx - s->x[B];
+    G->rby = cy - s->y[B];
+    G->ran = G->rax * ny - G->ray * nx;
+    G->rbn = G->rbx * ny - G->rby * nx;
+}
+
+/** The dashpots (c = 2 beta sqrt(m_c k), along n and t, from the relative
+ *  contact velocity's parts vn, vt) added to the spring forces fn, fs of
+ *  bond k, and its force record written: fn, fs, the force on j and the
+ *  torques on A and B. */
+static inline void dem_bond_finish(dem_system *s, size_t k, const dem_bond_props *P, uint32_t A, uint32_t B,
+                                   const dem_bond_geom *G, double fn, double fs, double vn, double vt)
+{
+    if (P->beta_n > 0.0 || P->beta_s > 0.0) {
+        double im = s->inv_mc[A] + s->inv_mc[B];
+        if (im > 0.0) {
+            double mc = 1.0 / im;
+            fn -= 2.0 * P->beta_n * __builtin_sqrt(mc * P->kn) * vn;
+            fs -= 2.0 * P->beta_s * __builtin_sqrt(mc * P->ks) * vt;
+        }
+    }
+    double Fx = fn * G->nx + fs * G->tx, Fy = fn * G->ny + fs * G->ty;
+    s->bfn[k] = fn;
+    s->bfs[k] = fs;
+    s->bfx[k] = Fx;
+    s->bfy[k] = Fy;
+    s->btb[k] = G->rbx * Fy - G->rby * Fx;
+    s->bta[k] = -(G->rax * Fy - G->ray * Fx);
+}
+
 /** One velocity-Verlet step of h (ms). Returns the number of bonds that
  *  broke during it. */
 size_t dem_step(dem_system *s, double h, const dem_par *par);

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dem_implicit.h"
 #include "dem_kernel.h"
 #include "tissue.h"
 
@@ -897,6 +898,325 @@ START_TEST(bad_input)
 }
 END_TEST
 
+/* ---------------------------------------------------------------- */
+/* The implicit step (dem_implicit.h)                                 */
+/* ---------------------------------------------------------------- */
+
+static dem_implicit *implicit(const dem_system *s, double rho, dem_solver solver)
+{
+    dem_implicit_opts o = dem_implicit_defaults();
+    o.rho_inf = rho;
+    o.solver = solver;
+    o.tol_um = 1e-13;
+    o.lever_um = 1.0;
+    dem_implicit *I = NULL;
+    char why[256];
+    ck_assert_msg(dem_implicit_create(s, &o, &I, why, sizeof why) == CARDEM_OK, "%s", why);
+    return I;
+}
+
+static void istep(dem_implicit *I, dem_system *s, double h, long index, const dem_par *par)
+{
+    long rc = dem_implicit_step(I, s, h, index, par);
+    ck_assert_msg(rc >= 0, "step %ld: %s", index, dem_implicit_why(I));
+}
+
+/* One body on a spring to a fixed wall, moving along the bond only:
+ * m = 1, kn = 1 (omega = 1), damping ratio beta, displaced by u0. */
+static dem_system *wall_oscillator(double beta, double u0)
+{
+    dem_system *s = two_discs(props(1.0, 0.0, beta, 0.0));
+    dem_fix(s, 0, DEM_FIX_ALL);
+    dem_fix(s, 1, DEM_FIX_Y | DEM_FIX_ROT);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    s->x[1] += u0;
+    dem_refresh_forces(s, NULL);
+    return s;
+}
+
+/* u(t) of the damped oscillator released from u0 at rest (omega = 1). */
+static double damped_u(double beta, double u0, double t)
+{
+    double wd = sqrt(1.0 - beta * beta);
+    return u0 * exp(-beta * t) * (cos(wd * t) + beta / wd * sin(wd * t));
+}
+
+static double oscillator_error(double beta, double rho, double h, double T)
+{
+    const double u0 = 1e-3;
+    dem_system *s = wall_oscillator(beta, u0);
+    dem_implicit *I = implicit(s, rho, DEM_SOLVE_CHOLMOD);
+    double err = 0.0;
+    long n = lround(T / h);
+    for (long k = 0; k < n; k++) {
+        istep(I, s, h, k, NULL);
+        err = fmax(err, fabs((s->x[1] - 2.0) - damped_u(beta, u0, (double)(k + 1) * h)));
+    }
+    dem_implicit_free(I);
+    dem_free(s);
+    return err / u0;
+}
+
+START_TEST(implicit_damped_bond_order)
+{
+    /* Generalized-alpha is second order for any rho_inf (Chung & Hulbert
+     * 1993, eq. 23): halving h divides the error by 4. 20 time units of a
+     * beta = 0.1 oscillator at omega h = 0.1 and 0.05; the ratio of the two
+     * errors is 4 up to the next term, O(h) relative: within 3.6..4.4. */
+    for (int r = 0; r < 3; r++) {
+        double rho = (double[]){1.0, 0.8, 0.5}[r];
+        double e1 = oscillator_error(0.1, rho, 0.1, 20.0), e2 = oscillator_error(0.1, rho, 0.05, 20.0);
+        if (getenv("DEM_REPORT"))
+            printf("implicit damped bond rho %.1f: max error / u0 %.4g (h 0.1), %.4g (h 0.05), ratio %.4f\n", rho, e1,
+                   e2, e1 / e2);
+        ck_assert_msg(e1 / e2 > 3.6 && e1 / e2 < 4.4, "rho %g: error ratio %g (errors %g, %g)", rho, e1 / e2, e1, e2);
+        /* the size: phase error ~ (omega h)^2/12 per radian over 20 rad */
+        ck_assert_msg(e2 < 20.0 * 0.05 * 0.05 / 12.0 * 2.0, "rho %g: error %g at h 0.05", rho, e2);
+    }
+}
+END_TEST
+
+START_TEST(implicit_undamped_period_energy)
+{
+    /* rho_inf 1 is the trapezoidal rule (Newmark average acceleration):
+     * for a linear oscillator it keeps the energy exactly and its period
+     * is 2 pi / omega~ with tan(omega~ h / 2) = omega h / 2. At omega h =
+     * 0.5 that is 2.1 % longer than 2 pi. */
+    const double h = 0.5, u0 = 1e-3;
+    dem_system *s = wall_oscillator(0.0, u0);
+    dem_implicit *I = implicit(s, 1.0, DEM_SOLVE_CHOLMOD);
+    crossings c = {0};
+    double E0 = 0.5 * u0 * u0, Emax = 0.0;
+    for (long k = 0; k < 2600; k++) { /* 200 periods */
+        istep(I, s, h, k, NULL);
+        double u = s->x[1] - 2.0, E = 0.5 * u * u + 0.5 * s->vx[1] * s->vx[1];
+        Emax = fmax(Emax, fabs(E / E0 - 1.0));
+        cross_feed(&c, s->time, u);
+    }
+    double T = cross_period(&c), Tt = 2.0 * M_PI / ((2.0 / h) * atan(0.5 * h));
+    report("implicit period (omega h 0.5) vs trapezoid", T, Tt);
+    /* linear interpolation of crossings sampled every 0.5 rad: within
+     * 0.5^3/24 rad, over 199 periods 4e-6 relative */
+    ck_assert_msg(fabs(T / Tt - 1.0) < 1e-5, "period %.9f, trapezoid %.9f", T, Tt);
+    ck_assert_msg(fabs(T / (2.0 * M_PI) - 1.0) > 0.02, "period %.9f", T);
+    /* energy: round-off only (2600 steps) */
+    ck_assert_msg(Emax < 1e-10, "energy swing %g", Emax);
+    dem_implicit_free(I);
+    dem_free(s);
+}
+END_TEST
+
+START_TEST(implicit_chain_lowest_mode)
+{
+    /* The lowest mode of a fixed-fixed chain of 20 discs (k = m = 1,
+     * omega_1 = 2 sin(pi / 42) = 0.1495) at h = 5, far above the explicit
+     * limit sqrt(m/k) = 1 of the chain's fastest mode: the period follows
+     * the trapezoid's tan(omega~ h/2) = omega h/2 (1.6 % longer). */
+    const int N = 20;
+    const double h = 5.0;
+    dem_system *s = chain(N + 2, 1.0, 0.0);
+    dem_fix(s, 0, DEM_FIX_ALL);
+    dem_fix(s, (size_t)N + 1, DEM_FIX_ALL);
+    for (int n = 1; n <= N; n++) {
+        dem_fix(s, (size_t)n, DEM_FIX_Y | DEM_FIX_ROT);
+        s->x[n] += 1e-6 * sin(n * M_PI / (N + 1));
+        s->px[n] = s->x[n];
+    }
+    ck_assert_int_eq(dem_finalize(s), 0);
+    ck_assert(dem_critical_step(s).dt < 0.3 * h);
+    dem_implicit *I = implicit(s, 1.0, DEM_SOLVE_CHOLMOD);
+    double w = 2.0 * sin(0.5 * M_PI / (N + 1)), Tt = 2.0 * M_PI / ((2.0 / h) * atan(0.5 * w * h));
+    crossings c = {0};
+    long steps = (long)(100.0 * Tt / h);
+    for (long k = 0; k < steps; k++) {
+        istep(I, s, h, k, NULL);
+        cross_feed(&c, s->time, s->x[1] - 2.0);
+    }
+    double T = cross_period(&c);
+    report("implicit chain mode 1 period (h 5) vs trapezoid", T, Tt);
+    /* sampled every omega h = 0.75 rad: crossing error 0.75^3/24 rad over
+     * 99 periods, 3e-5 relative */
+    ck_assert_msg(fabs(T / Tt - 1.0) < 1e-4, "period %.9f, trapezoid %.9f", T, Tt);
+    dem_implicit_free(I);
+    dem_free(s);
+}
+END_TEST
+
+static double total_energy(const dem_system *s)
+{
+    return dem_kinetic_energy(s) + dem_potential_energy(s);
+}
+
+/* Energy of the undamped tissue network run implicitly at 5 times the
+ * explicit critical step from random velocities of amplitude amp:
+ * largest swing of E / E0 - 1 and the mean of the last tenth minus that
+ * of the first. */
+static void network_energy(const cardem_tissue *v, double rho, double amp, double *swing, double *drift)
+{
+    dem_bond_props p = {.kn = 100.0, .ks = 50.0};
+    dem_system *s = NULL;
+    ck_assert_int_eq(dem_from_tissue(v, 1.06e-3 * 16.0, &p, DEM_REST_AT_SETUP, &s), CARDEM_OK);
+    random_velocities(s, amp, 11);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    double h = 5.0 * dem_critical_step(s).dt, E0 = total_energy(s), first = 0.0, last = 0.0;
+    dem_implicit *I = implicit(s, rho, DEM_SOLVE_CHOLMOD);
+    const long n = 2000;
+    *swing = 0.0;
+    for (long k = 0; k < n; k++) {
+        istep(I, s, h, k, NULL);
+        double E = total_energy(s) / E0 - 1.0;
+        *swing = fmax(*swing, fabs(E));
+        if (k < n / 10)
+            first += E / (double)(n / 10);
+        if (k >= n - n / 10)
+            last += E / (double)(n / 10);
+    }
+    *drift = last - first;
+    if (getenv("DEM_REPORT"))
+        printf("implicit network rho %.1f, amplitude %g: energy swing %.3g, drift %.3g\n", rho, amp, *swing, *drift);
+    dem_implicit_free(I);
+    dem_free(s);
+}
+
+START_TEST(implicit_network_energy)
+{
+    /* A network of clumps with shear springs and rotation, undamped, at 5
+     * times the explicit critical step. rho_inf 1 (the trapezoidal rule)
+     * keeps the energy of a linear system exactly; here the network is
+     * non-linear through its contacts' rotation, and the energy error is
+     * of second order in the amplitude: ten times the velocity, a hundred
+     * times the drift. rho_inf 0.5 removes the energy of the modes the
+     * step does not resolve. */
+    cdm_tissue *t = small_tissue(6, 5);
+    const cardem_tissue *v = cdm_tissue_view(t);
+    double sw1, dr1, sw2, dr2, sw3, dr3;
+    network_energy(v, 1.0, 1e-4, &sw1, &dr1);
+    network_energy(v, 1.0, 1e-3, &sw2, &dr2);
+    /* measured 7.2e-6 and 5.8e-6 */
+    ck_assert_msg(sw1 < 3e-5 && fabs(dr1) < 2e-5, "energy swing %g, drift %g", sw1, dr1);
+    ck_assert_msg(dr2 / dr1 > 50.0 && dr2 / dr1 < 200.0, "drift ratio %g (%g, %g): not quadratic", dr2 / dr1, dr2,
+                  dr1);
+    network_energy(v, 0.5, 1e-4, &sw3, &dr3);
+    /* measured: 98 % of the energy gone (swing 0.983) */
+    ck_assert_msg(sw3 > 0.5 && dr3 < 0.0, "rho 0.5 kept the energy: swing %g, drift %g", sw3, dr3);
+    cdm_tissue_free(t);
+}
+END_TEST
+
+static dem_system *run_implicit_tissue(const cardem_tissue *v, dem_solver solver, const dem_par *par, int steps)
+{
+    dem_system *s = tissue_system(v, DEM_REST_AT_SETUP);
+    random_velocities(s, 1e-2, 11);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    double h = 20.0 * dem_critical_step(s).dt;
+    dem_implicit_opts o = dem_implicit_defaults();
+    o.solver = solver;
+    o.refactor_every = 7;
+    o.rho_inf = 0.8;
+    dem_implicit *I = NULL;
+    char why[256];
+    ck_assert_msg(dem_implicit_create(s, &o, &I, why, sizeof why) == 0, "%s", why);
+    for (int n = 0; n < steps; n++)
+        istep(I, s, h, n, par);
+    dem_implicit_free(I);
+    return s;
+}
+
+START_TEST(implicit_split_independent)
+{
+    /* Both solvers give the same bits serially, in reversed chunks of 1,
+     * 7 and 13, and on 2 OpenMP threads; and they agree with each other
+     * within their tolerances. */
+    cdm_tissue *t = small_tissue(6, 5);
+    const cardem_tissue *v = cdm_tissue_view(t);
+    dem_system *ref[2];
+    for (int sv = 0; sv < 2; sv++) {
+        dem_solver solver = sv ? DEM_SOLVE_PCG : DEM_SOLVE_CHOLMOD;
+        ref[sv] = run_implicit_tissue(v, solver, NULL, 40);
+        size_t chunks[] = {1, 7, 13};
+        for (int c = 0; c < 4; c++) {
+            dem_par par = {.fn = c < 3 ? reverse_chunks : omp_for, .ctx = c < 3 ? &chunks[c] : NULL};
+            dem_system *s = run_implicit_tissue(v, solver, &par, 40);
+            ck_assert(memcmp(s->x, ref[sv]->x, s->n_bodies * sizeof(double)) == 0);
+            ck_assert(memcmp(s->vy, ref[sv]->vy, s->n_bodies * sizeof(double)) == 0);
+            ck_assert(memcmp(s->omega, ref[sv]->omega, s->n_bodies * sizeof(double)) == 0);
+            ck_assert(memcmp(s->us, ref[sv]->us, s->n_bonds * sizeof(double)) == 0);
+            dem_free(s);
+        }
+    }
+    /* Newton to 1e-6 um: positions agree to well below 1e-5 um */
+    double d = 0.0;
+    for (size_t b = 0; b < ref[0]->n_bodies; b++)
+        d = fmax(d, fmax(fabs(ref[0]->x[b] - ref[1]->x[b]), fabs(ref[0]->y[b] - ref[1]->y[b])));
+    report("implicit cholmod vs pcg, largest position difference (um)", d, 0.0);
+    ck_assert_msg(d < 1e-5, "cholmod and pcg differ by %g um", d);
+    dem_free(ref[0]);
+    dem_free(ref[1]);
+    cdm_tissue_free(t);
+}
+END_TEST
+
+START_TEST(implicit_newton_failure)
+{
+    /* One correction allowed, an unreachable tolerance: the step fails
+     * with a reason naming the step, and the system stays at its start. */
+    cdm_tissue *t = small_tissue(4, 3);
+    const cardem_tissue *v = cdm_tissue_view(t);
+    dem_system *s = tissue_system(v, DEM_REST_AT_SETUP);
+    random_velocities(s, 1e-1, 3);
+    ck_assert_int_eq(dem_finalize(s), 0);
+    dem_implicit_opts o = dem_implicit_defaults();
+    o.max_iter = 1;
+    o.tol_um = 1e-14;
+    dem_implicit *I = NULL;
+    char why[256];
+    ck_assert_int_eq(dem_implicit_create(s, &o, &I, why, sizeof why), 0);
+    double x0 = s->x[5], vy0 = s->vy[5], p0 = s->px[40];
+    long rc = dem_implicit_step(I, s, 50.0 * dem_critical_step(s).dt, 3, NULL);
+    ck_assert_int_eq(rc, -CARDEM_ENUMERIC);
+    ck_assert_msg(strstr(dem_implicit_why(I), "step 3: Newton did not converge in 1 corrections"), "%s",
+                  dem_implicit_why(I));
+    ck_assert(s->x[5] == x0 && s->vy[5] == vy0 && s->px[40] == p0);
+    dem_implicit_free(I);
+    /* bad options are refused with the values */
+    o = dem_implicit_defaults();
+    o.rho_inf = 1.5;
+    ck_assert_int_eq(dem_implicit_create(s, &o, &I, why, sizeof why), CARDEM_EINVAL);
+    ck_assert_ptr_null(I);
+    ck_assert_msg(strstr(why, "rho_inf 1.5"), "%s", why);
+    dem_free(s);
+    cdm_tissue_free(t);
+}
+END_TEST
+
+START_TEST(implicit_bond_breaks)
+{
+    /* A bond pulled at a prescribed speed (disc 1's x fixed, velocity
+     * 0.01) breaks on the first step whose converged stretch passes the
+     * tensile strength kn 0.05 (stretch 0.05: step 5.0 -> the 6th at
+     * h = 1, since 0.05 is reached exactly at step 5 and not passed). */
+    dem_bond_props p = props(1.0, 0.0, 0.0, 0.0);
+    p.tensile_strength = 0.05 + 1e-9;
+    dem_system *s = two_discs(p);
+    dem_fix(s, 0, DEM_FIX_ALL);
+    dem_fix(s, 1, DEM_FIX_ALL);
+    s->vx[1] = 0.01;
+    ck_assert_int_eq(dem_finalize(s), 0);
+    dem_implicit *I = implicit(s, 1.0, DEM_SOLVE_CHOLMOD);
+    long broke_at = -1;
+    for (long k = 0; k < 10; k++) {
+        dem_implicit_step(I, s, 1.0, k, NULL);
+        if (s->bstate[0] == DEM_BOND_BROKEN && broke_at < 0)
+            broke_at = k;
+    }
+    ck_assert_int_eq(broke_at, 5);
+    ck_assert_uint_eq(s->n_broken, 1);
+    ck_assert(s->fx[1] == 0.0 && s->bfx[0] == 0.0);
+    dem_implicit_free(I);
+    dem_free(s);
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("dem_kernel");
@@ -917,6 +1237,13 @@ int main(void)
     tcase_add_test(tc, split_independent);
     tcase_add_test(tc, from_tissue);
     tcase_add_test(tc, bad_input);
+    tcase_add_test(tc, implicit_damped_bond_order);
+    tcase_add_test(tc, implicit_undamped_period_energy);
+    tcase_add_test(tc, implicit_chain_lowest_mode);
+    tcase_add_test(tc, implicit_network_energy);
+    tcase_add_test(tc, implicit_split_independent);
+    tcase_add_test(tc, implicit_newton_failure);
+    tcase_add_test(tc, implicit_bond_breaks);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);
