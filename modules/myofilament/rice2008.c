@@ -12,6 +12,7 @@
  * normalised force (unit "1"), as in the paper's Fig. 1.
  */
 #include "rice2008_model.h"
+#include "rice2008_simd.h"
 
 #include <cardem/module.h>
 
@@ -47,6 +48,9 @@ typedef struct {
     const double *Cai_mM;
     double *F_active, *SL_um, *L_cell_um, *J_trpn;
     double step_dt_ms;
+    int lanes;     /**< cells per vector step (4 or 8), 0: the scalar step */
+    int nonfinite; /**< set by a step range that met a non-finite SL or
+                        F_active; rice_step then finds the first such cell */
 } rice_instance;
 
 static void rice_destroy(void *inst)
@@ -115,6 +119,26 @@ static int rice_create(const cardem_module_ctx *ctx, void **out)
         in->released[k] = released0;
         in->J_trpn_state[k] = 0.0;
     }
+    /* simd (parameter): off 0, auto 1, avx2 2. Fewer cells than lanes
+     * would step padding for most of each vector: one cell (the pacing
+     * pipelines) keeps the scalar step and its bits. */
+    const int simd = (int)v[RICE2008_P_SIMD];
+    const int cpu_lanes = rice2008_simd_lanes();
+    if (simd == 2 && cpu_lanes < 4) {
+        rice_destroy(in);
+        return host->error(ctx->hctx, CARDEM_EINVAL,
+                           "simd: avx2 needs a CPU with AVX2 and FMA (and x86-64 Linux with "
+                           "glibc's libmvec); use auto or off");
+    }
+    in->lanes = simd == 0 ? 0 : simd == 2 ? 4 : cpu_lanes;
+    if (in->n < (size_t)in->lanes)
+        in->lanes = 0;
+    host->log(ctx->hctx, CARDEM_LOG_DEBUG, "%s",
+              simd == 0         ? "scalar step (simd: off)"
+              : in->lanes == 8  ? "step on 8 cells per AVX-512 vector"
+              : in->lanes == 4  ? "step on 4 cells per AVX2 vector"
+              : cpu_lanes == 0  ? "scalar step (the CPU lacks AVX2 and FMA)"
+                                : "scalar step (fewer cells than vector lanes)");
     *out = in;
     return CARDEM_OK;
 
@@ -174,10 +198,73 @@ static int rice_init(void *inst)
     return CARDEM_OK;
 }
 
+#if RICE2008_SIMD
+/* The vector body: population cells in groups of in->lanes aligned to the
+ * absolute index k (k / lanes), whole groups stepped in place by one call;
+ * a group that the split cuts, or the population's last, partial group,
+ * goes through lane buffers whose other lanes hold copies of a cell of
+ * this range (its field writes repeat that cell's values), and only this
+ * range's cells are written back. Lanes are independent
+ * (rice2008_simd.h), so every cell gets the same bits on any split. */
+static void rice_step_range_simd(rice_instance *in, size_t begin, size_t end)
+{
+    const size_t lanes = (size_t)in->lanes;
+    rice2008_simd_io io = {
+        .released = in->released, .J_state = in->J_trpn_state, .cells = in->cells,
+        .Cai_mM = in->Cai_mM, .F_active = in->F_active, .SL_um = in->SL_um,
+        .L_cell_um = in->L_cell_um, .J_trpn = in->J_trpn, .nonfinite = &in->nonfinite};
+    for (int s = 0; s < RICE2008_N_STATES; ++s)
+        io.y[s] = in->y[s];
+    void (*step)(const rice2008_params *, const rice2008_simd_io *, size_t, size_t, double) =
+        lanes == 8 ? rice2008_simd_step8 : rice2008_simd_step4;
+    const size_t g0 = (begin + lanes - 1) / lanes * lanes; /* first whole group */
+    const size_t g1 = end / lanes * lanes;                /* end of the whole groups */
+    if (g0 < g1)
+        step(&in->p, &io, g0, (g1 - g0) / lanes, in->step_dt_ms);
+    /* Cut groups at both ends: [begin, g0) and [max(g1, g0), end). */
+    const size_t cut[2][2] = {{begin, g0 < end ? g0 : end}, {g1 > g0 ? g1 : g0, end}};
+    for (int c = 0; c < 2; ++c) {
+        const size_t lo = cut[c][0], hi = cut[c][1];
+        if (lo >= hi)
+            continue;
+        double buf[RICE2008_N_STATES + 2][RICE2008_SIMD_MAX_LANES];
+        size_t cells[RICE2008_SIMD_MAX_LANES];
+        rice2008_simd_io b = io;
+        for (size_t l = 0; l < lanes; ++l) {
+            const size_t k = lo + l < hi ? lo + l : lo; /* pad with lo */
+            cells[l] = in->cells[k];
+            for (int s = 0; s < RICE2008_N_STATES; ++s)
+                buf[s][l] = in->y[s][k];
+            buf[RICE2008_N_STATES][l] = in->released[k];
+            buf[RICE2008_N_STATES + 1][l] = in->J_trpn_state[k];
+        }
+        for (int s = 0; s < RICE2008_N_STATES; ++s)
+            b.y[s] = buf[s];
+        b.released = buf[RICE2008_N_STATES];
+        b.J_state = buf[RICE2008_N_STATES + 1];
+        b.cells = cells;
+        step(&in->p, &b, 0, 1, in->step_dt_ms);
+        for (size_t k = lo; k < hi; ++k) {
+            for (int s = 0; s < RICE2008_N_STATES; ++s)
+                in->y[s][k] = buf[s][k - lo];
+            in->released[k] = buf[RICE2008_N_STATES][k - lo];
+            in->J_trpn_state[k] = buf[RICE2008_N_STATES + 1][k - lo];
+        }
+    }
+}
+#endif
+
 /* Cells are independent: any split of [begin, end) gives the same bits. */
 static void rice_step_range(void *arg, size_t begin, size_t end)
 {
     rice_instance *in = arg;
+#if RICE2008_SIMD
+    if (in->lanes) {
+        rice_step_range_simd(in, begin, end);
+        return;
+    }
+#endif
+    int nonfinite = 0;
     for (size_t k = begin; k < end; ++k) {
         double y[RICE2008_N_STATES];
         for (int s = 0; s < RICE2008_N_STATES; ++s)
@@ -193,7 +280,10 @@ static void rice_step_range(void *arg, size_t begin, size_t end)
             in->y[s][k] = y[s];
         in->released[k] = released ? 1.0 : 0.0;
         rice_write_cell(in, k, F);
+        nonfinite |= !isfinite(y[RICE2008_SL]) || !isfinite(F);
     }
+    if (nonfinite)
+        __atomic_store_n(&in->nonfinite, 1, __ATOMIC_RELAXED);
 }
 
 static int rice_step(void *inst, double t_ms, double dt_ms)
@@ -206,11 +296,15 @@ static int rice_step(void *inst, double t_ms, double dt_ms)
                                "step dt_ms = %g outside (0, %g]; use the dt the instance "
                                "was created with", dt_ms, RICE2008_DT_MAX_MS);
     in->step_dt_ms = dt_ms;
+    in->nonfinite = 0;
     int rc = in->host->parallel_for(in->hctx, in->n, rice_step_range, in);
     if (rc != CARDEM_OK)
         return rc;
+    /* The step ranges flag a non-finite SL or F_active; only then look for
+     * the first such cell (a second pass over every cell's SL and F_active
+     * would read them from memory again at full size). */
     const double *SL = in->y[RICE2008_SL];
-    for (size_t k = 0; k < in->n; ++k)
+    for (size_t k = 0; in->nonfinite && k < in->n; ++k)
         if (!isfinite(SL[k]) || !isfinite(in->F_active[in->cells[k]]))
             return in->host->error(in->hctx, CARDEM_ENUMERIC,
                                    "SL = %g um, F_active = %g in cell %zu at t = %g ms; "
@@ -249,7 +343,7 @@ static const cardem_module_desc rice_desc = {
     .abi_major = CARDEM_ABI_MAJOR,
     .abi_minor = CARDEM_ABI_MINOR,
     .name = "rice2008",
-    .version = "1.1.0",
+    .version = "1.2.0",
     .stage = CARDEM_STAGE_MYOFILAMENT,
     .summary = "Rice-Wang-Bers-de Tombe 2008 myofilament model (11 states, exponential "
                "and linearly implicit step), normalised active force and SL",

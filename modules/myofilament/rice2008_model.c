@@ -121,6 +121,15 @@ const cardem_param_decl rice2008_param_decls[RICE2008_P_COUNT] = {
     [RICE2008_P_SL_CELL_REST] = {"SL_cell_rest", CARDEM_PARAM_REAL, 1.9, "um", 1.4, 2.4,
                                  "SL at which the cell has its rest length (paper 2.1.2: "
                                  "resting SL 1.9 um)", NULL},
+    /* How the module steps its cells, not a model constant (the equations
+     * and the tools ignore it). */
+    [RICE2008_P_SIMD] = {"simd", CARDEM_PARAM_CHOICE, 1.0, "1", 0.0, 2.0,
+                         "vector step: off (scalar, one cell at a time), auto (8 cells per "
+                         "AVX-512 vector, else 4 per AVX2 vector, else scalar; populations "
+                         "of at least 8 cells) or avx2 (4 per AVX2 vector); libmvec exp, "
+                         "expm1, pow: not bit-identical to off (relative 1e-13 per step), "
+                         "same bits on any thread count; docs/performance.md",
+                         "off|auto|avx2"},
 };
 
 static const char *const state_names[RICE2008_N_STATES] = {

@@ -83,6 +83,7 @@ typedef enum {
     RICE2008_P_RELEASE,
     RICE2008_P_TROP_CONC,
     RICE2008_P_CELL_REST_LENGTH, RICE2008_P_SL_CELL_REST,
+    RICE2008_P_SIMD,
     RICE2008_P_COUNT /**< number of parameters (not a parameter) */
 } rice2008_param;
 

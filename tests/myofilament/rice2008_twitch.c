@@ -2,6 +2,7 @@
  * rice2008_twitch.c — see rice2008_twitch.h.
  */
 #include "rice2008_twitch.h"
+#include "rice_params_file.h"
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_odeiv2.h>
@@ -87,4 +88,17 @@ void rice_twitch_free(rice_twitch *t)
 {
     free(t->F);
     free(t->SL);
+}
+
+int rice_twitch_params(rice2008_params *p, int human, const char *const *sets)
+{
+    rice2008_default_params(p);
+    if (rice_params_apply_file(p, "myofilament/rice2008/rat.yaml") != 0)
+        return -1;
+    if (human && rice_params_apply_file(p, "myofilament/rice2008/human_atrial.yaml") != 0)
+        return -1;
+    for (; sets && *sets; ++sets)
+        if (rice_params_apply_set(p, *sets) != 0)
+            return -1;
+    return 0;
 }

@@ -24,6 +24,12 @@ double rice_twitch_ca_uM(double t_ms);
 int rice_twitch_run(const rice2008_params *p, double dt_ms, double duration_ms,
                     double sample_ms, rice_twitch *out);
 
+/** p = the module defaults, then myofilament/rice2008/rat.yaml, then (human
+ *  nonzero) human_atrial.yaml on top, then the overrides "name=value" of
+ *  the NULL-terminated sets (may be NULL). Returns 0, or -1 (message on
+ *  stderr) when a file or an override is refused. */
+int rice_twitch_params(rice2008_params *p, int human, const char *const *sets);
+
 /** Free the samples. */
 void rice_twitch_free(rice_twitch *t);
 

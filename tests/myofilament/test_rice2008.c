@@ -20,12 +20,7 @@
  * overrides "name=value". */
 static void params(rice2008_params *p, int human, const char *const *sets)
 {
-    rice2008_default_params(p);
-    ck_assert_int_eq(rice_params_apply_file(p, "myofilament/rice2008/rat.yaml"), 0);
-    if (human)
-        ck_assert_int_eq(rice_params_apply_file(p, "myofilament/rice2008/human_atrial.yaml"), 0);
-    for (; sets && *sets; ++sets)
-        ck_assert_int_eq(rice_params_apply_set(p, *sets), 0);
+    ck_assert_int_eq(rice_twitch_params(p, human, sets), 0);
 }
 
 /* Steady-state force (or shortening, isotonic) over pCa 4-7.5 at p's SL0,
