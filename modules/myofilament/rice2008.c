@@ -206,7 +206,8 @@ static int rice_init(void *inst)
  * this range (its field writes repeat that cell's values), and only this
  * range's cells are written back. Lanes are independent
  * (rice2008_simd.h), so every cell gets the same bits on any split. */
-static void rice_step_range_simd(rice_instance *in, size_t begin, size_t end)
+__attribute__((noinline)) static void rice_step_range_simd(rice_instance *in, size_t begin,
+                                                          size_t end)
 {
     const size_t lanes = (size_t)in->lanes;
     rice2008_simd_io io = {
@@ -280,7 +281,7 @@ static void rice_step_range(void *arg, size_t begin, size_t end)
             in->y[s][k] = y[s];
         in->released[k] = released ? 1.0 : 0.0;
         rice_write_cell(in, k, F);
-        nonfinite |= !isfinite(y[RICE2008_SL]) || !isfinite(F);
+        nonfinite |= !(isfinite(y[RICE2008_SL]) & isfinite(F));
     }
     if (nonfinite)
         __atomic_store_n(&in->nonfinite, 1, __ATOMIC_RELAXED);
