@@ -33,7 +33,7 @@ int main(int argc, char **argv)
     }
     printf("reference: F_peak %.6f at %.1f ms, SL_min %.6f um\n", Fpk, (double)ipk * sample, SLmin);
     printf("dt_ms   F_peak_err_%%  max|dF|/F_peak_%%  SL_min_err_um  max|dSL|_um\n");
-    const double dts[] = {0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0};
+    const double dts[] = {0.005, 0.01, 0.02, 0.04, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0};
     for (size_t k = 0; k < sizeof dts / sizeof dts[0]; ++k) {
         rice_twitch tw;
         if (rice_twitch_run(&p, dts[k], T, sample, &tw)) {
