@@ -63,6 +63,7 @@ enum {
     P_NEWTON_MAX,
     P_REFACTOR,
     P_PCG_RTOL,
+    P_ANDERSON,
     P_COUNT
 };
 
@@ -131,10 +132,11 @@ static const cardem_param_decl params[P_COUNT] = {
                    "implicit: spectral radius at an infinite step (1: Newmark average acceleration, no numerical "
                    "damping; lower damps the modes the step does not resolve)",
                    NULL},
-    [P_SOLVER] = {"solver", CARDEM_PARAM_CHOICE, 0.0, "1", 0.0, 1.0,
-                  "implicit: linear solves by a CHOLMOD Cholesky factor reused for refactor_every steps, or by "
-                  "block-Jacobi conjugate gradients",
-                  "cholmod|pcg"},
+    [P_SOLVER] = {"solver", CARDEM_PARAM_CHOICE, 0.0, "1", 0.0, 2.0,
+                  "implicit: linear solves with a CHOLMOD Cholesky factor kept for refactor_every steps, solved in "
+                  "single precision on two subtrees at once (cholmod) or by CHOLMOD in double (cholmod_double), or "
+                  "by block-Jacobi conjugate gradients (pcg)",
+                  "cholmod|pcg|cholmod_double"},
     [P_NEWTON_TOL] = {"newton_tol_um", CARDEM_PARAM_REAL, 1e-6, "um", 1e-14, 1.0,
                       "implicit: a step has converged when the largest Newton correction (rotations times L0/2) is "
                       "below this",
@@ -147,6 +149,10 @@ static const cardem_param_decl params[P_COUNT] = {
                     NULL},
     [P_PCG_RTOL] = {"pcg_rtol", CARDEM_PARAM_REAL, 1e-8, "1", 1e-15, 0.1,
                     "implicit, pcg: relative residual of each linear solve", NULL},
+    [P_ANDERSON] = {"anderson_m", CARDEM_PARAM_INT, 4.0, "1", 0.0, 16.0,
+                    "implicit: Anderson acceleration of the Newton iteration over this many past iterates (0: "
+                    "plain quasi-Newton)",
+                    NULL},
 };
 
 static const cardem_field_decl fields[] = {
@@ -527,12 +533,15 @@ static int dem_create_op(const cardem_module_ctx *ctx, void **out)
     if (m->scheme == SCHEME_IMPLICIT) {
         dem_implicit_opts io = dem_implicit_defaults();
         io.rho_inf = v[P_RHO_INF];
-        io.solver = (int)v[P_SOLVER] == 1 ? DEM_SOLVE_PCG : DEM_SOLVE_CHOLMOD;
+        io.solver = (int)v[P_SOLVER] == 1 ? DEM_SOLVE_PCG
+                    : (int)v[P_SOLVER] == 2 ? DEM_SOLVE_CHOLMOD_DOUBLE
+                                            : DEM_SOLVE_CHOLMOD;
         io.tol_um = v[P_NEWTON_TOL];
         io.lever_um = 0.5 * m->L0;
         io.max_iter = (int)v[P_NEWTON_MAX];
         io.refactor_every = (long)v[P_REFACTOR];
         io.pcg_rtol = v[P_PCG_RTOL];
+        io.anderson_m = (int)v[P_ANDERSON];
         char why[256] = "";
         if ((rc = dem_implicit_create(m->s, &io, &m->imp, why, sizeof why))) {
             dem_destroy(m);
@@ -966,7 +975,7 @@ static const cardem_module_desc dem_desc = {
     .abi_major = CARDEM_ABI_MAJOR,
     .abi_minor = CARDEM_ABI_MINOR,
     .name = "dem",
-    .version = "1.0.0",
+    .version = "1.1.0",
     .stage = CARDEM_STAGE_MECHANICS,
     .summary = "2-D bonded-particle DEM: 9-disc clumps whose length follows SL at constant area, linear contact "
                "bonds, bottom row fixed in y; strain, fibre strain, neighbour graph",

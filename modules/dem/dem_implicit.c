@@ -2,6 +2,8 @@
 #define _POSIX_C_SOURCE 200809L /* clock_gettime */
 #include "dem_implicit.h"
 
+#include "dem_fsolve.h"
+
 #include <cholmod.h>
 #include <math.h>
 #include <stdarg.h>
@@ -37,12 +39,17 @@ struct dem_implicit {
     double *binv;           /* 9 per body: inverse diagonal blocks (PCG) */
     double *pr, *pz, *pp, *pq; /* PCG vectors */
     double dots[DOT_CHUNKS];
+    /* Anderson acceleration of the quasi-Newton iteration: the last
+     * anderson_m differences of iterates and of corrections */
+    double *aDX, *aDF, *axp, *afp;
+    int a_n, a_head;
     /* CHOLMOD */
     cholmod_common cc;
     int cc_started;
     cholmod_sparse *A;
     cholmod_factor *L;
     cholmod_dense *B, *X, *Y, *E;
+    dem_fsolve *fs; /* DEM_SOLVE_CHOLMOD: the factor in single precision */
     long factor_index; /* step index of the factor, -1: none */
     double factor_h;
     dem_implicit_stats st;
@@ -75,13 +82,15 @@ dem_implicit_opts dem_implicit_defaults(void)
                                .max_iter = 30,
                                .refactor_every = 100,
                                .pcg_rtol = 1e-8,
-                               .pcg_max_iter = 2000};
+                               .pcg_max_iter = 2000,
+                               .anderson_m = 4};
 }
 
 void dem_implicit_free(dem_implicit *I)
 {
     if (!I)
         return;
+    dem_fsolve_free(I->fs);
     if (I->cc_started) {
         cholmod_free_factor(&I->L, &I->cc);
         cholmod_free_sparse(&I->A, &I->cc);
@@ -111,6 +120,10 @@ void dem_implicit_free(dem_implicit *I)
     free(I->pz);
     free(I->pp);
     free(I->pq);
+    free(I->aDX);
+    free(I->aDF);
+    free(I->axp);
+    free(I->afp);
     free(I);
 }
 
@@ -250,11 +263,12 @@ int dem_implicit_create(const dem_system *s, const dem_implicit_opts *o, dem_imp
     }
     if (!(o->rho_inf >= 0.0 && o->rho_inf <= 1.0) || !(o->tol_um > 0.0) || !(o->lever_um > 0.0) ||
         o->max_iter < 1 || o->refactor_every < 1 || !(o->pcg_rtol > 0.0 && o->pcg_rtol < 1.0) ||
-        o->pcg_max_iter < 1 || (o->solver != DEM_SOLVE_CHOLMOD && o->solver != DEM_SOLVE_PCG)) {
+        o->pcg_max_iter < 1 || o->anderson_m < 0 || o->anderson_m > 16 || (o->solver != DEM_SOLVE_CHOLMOD && o->solver != DEM_SOLVE_PCG && o->solver != DEM_SOLVE_CHOLMOD_DOUBLE)) {
         say(err, errlen,
             "bad implicit options: rho_inf %g (0..1), tol_um %g (> 0), lever_um %g (> 0), max_iter %d (>= 1), "
-            "refactor_every %ld (>= 1), pcg_rtol %g (0..1), pcg_max_iter %d (>= 1)",
-            o->rho_inf, o->tol_um, o->lever_um, o->max_iter, o->refactor_every, o->pcg_rtol, o->pcg_max_iter);
+            "refactor_every %ld (>= 1), pcg_rtol %g (0..1), pcg_max_iter %d (>= 1), anderson_m %d (0..16)",
+            o->rho_inf, o->tol_um, o->lever_um, o->max_iter, o->refactor_every, o->pcg_rtol, o->pcg_max_iter,
+            o->anderson_m);
         return CARDEM_EINVAL;
     }
     dem_implicit *I = calloc(1, sizeof *I);
@@ -287,6 +301,8 @@ int dem_implicit_create(const dem_system *s, const dem_implicit_opts *o, dem_imp
     bad |= !(I->res = calloc(nd, sizeof(double)));
     bad |= !(I->dlt = calloc(nd, sizeof(double)));
     bad |= !(I->us0 = malloc((s->n_bonds ? s->n_bonds : 1) * sizeof(double)));
+    if (o->solver != DEM_SOLVE_PCG)
+        bad |= !(I->pr = calloc(nd, sizeof(double)));
     if (o->solver == DEM_SOLVE_PCG) {
         bad |= !(I->binv = calloc(9 * nb, sizeof(double)));
         bad |= !(I->pr = calloc(nd, sizeof(double)));
@@ -294,12 +310,18 @@ int dem_implicit_create(const dem_system *s, const dem_implicit_opts *o, dem_imp
         bad |= !(I->pp = calloc(nd, sizeof(double)));
         bad |= !(I->pq = calloc(nd, sizeof(double)));
     }
+    if (o->anderson_m > 0) {
+        bad |= !(I->aDX = malloc((size_t)o->anderson_m * nd * sizeof(double)));
+        bad |= !(I->aDF = malloc((size_t)o->anderson_m * nd * sizeof(double)));
+        bad |= !(I->axp = malloc(nd * sizeof(double)));
+        bad |= !(I->afp = malloc(nd * sizeof(double)));
+    }
     if (bad || build_pattern(I, s)) {
         dem_implicit_free(I);
         say(err, errlen, "out of memory for the implicit step of %zu bodies", s->n_bodies);
         return CARDEM_ENOMEM;
     }
-    if (o->solver == DEM_SOLVE_CHOLMOD) {
+    if (o->solver != DEM_SOLVE_PCG) {
         int rc = build_cholmod(I, err, errlen);
         if (rc) {
             dem_implicit_free(I);
@@ -612,11 +634,14 @@ static void loop_precond(void *arg, size_t b0, size_t b1)
     }
 }
 
-/* Dot product over fixed chunks (chunk c covers [c n / 64, (c+1) n / 64)). */
+/* Dot products over fixed chunks of bodies (chunk c covers bodies
+ * [c n / 64, (c+1) n / 64)), the rotation component weighted by w:
+ * w = 1 for plain sums (PCG), lever_um^2 for lengths (Anderson). */
 typedef struct {
     dem_implicit *I;
     const double *a, *b;
     size_t n;
+    double w;
 } dot_ctx;
 
 static void loop_dot(void *arg, size_t c0, size_t c1)
@@ -625,15 +650,15 @@ static void loop_dot(void *arg, size_t c0, size_t c1)
     for (size_t c = c0; c < c1; c++) {
         size_t lo = c * D->n / DOT_CHUNKS, hi = (c + 1) * D->n / DOT_CHUNKS;
         double sum = 0.0;
-        for (size_t e = lo; e < hi; e++)
-            sum += D->a[e] * D->b[e];
+        for (size_t b = lo; b < hi; b++)
+            sum += D->a[3 * b] * D->b[3 * b] + D->a[3 * b + 1] * D->b[3 * b + 1] + D->w * D->a[3 * b + 2] * D->b[3 * b + 2];
         D->I->dots[c] = sum;
     }
 }
 
-static double dot(dem_implicit *I, const dem_par *par, const double *a, const double *b)
+static double wdot(dem_implicit *I, const dem_par *par, const double *a, const double *b, double w)
 {
-    dot_ctx D = {I, a, b, I->ndof};
+    dot_ctx D = {I, a, b, I->nb, w};
     if (par && par->fn)
         par->fn(par->ctx, DOT_CHUNKS, loop_dot, &D);
     else
@@ -642,6 +667,11 @@ static double dot(dem_implicit *I, const dem_par *par, const double *a, const do
     for (int c = 0; c < DOT_CHUNKS; c++)
         sum += I->dots[c];
     return sum;
+}
+
+static double dot(dem_implicit *I, const dem_par *par, const double *a, const double *b)
+{
+    return wdot(I, par, a, b, 1.0);
 }
 
 /* ---------------------------------------------------------------- */
@@ -679,6 +709,13 @@ static int factorize(dem_implicit *I, dem_system *s, double h, long index, const
             index, I->cc.status, (size_t)I->L->minor);
         return CARDEM_ENUMERIC;
     }
+    if (I->o.solver == DEM_SOLVE_CHOLMOD) {
+        int rc = dem_fsolve_update(&I->fs, I->L, par);
+        if (rc) {
+            say(I->why, sizeof I->why, "out of memory for the single-precision factor (%.3g entries)", I->cc.lnz);
+            return rc;
+        }
+    }
     I->factor_index = index;
     I->factor_h = h;
     I->st.factorizations++;
@@ -691,6 +728,13 @@ static int solve(dem_implicit *I, dem_system *s, double h, long index, const dem
 {
     double t0 = now_s();
     if (I->o.solver == DEM_SOLVE_CHOLMOD) {
+        for (size_t e = 0; e < I->ndof; e++)
+            I->pr[e] = -I->res[e];
+        dem_fsolve_solve(I->fs, I->pr, I->dlt, par);
+        I->st.t_solve_s += now_s() - t0;
+        return CARDEM_OK;
+    }
+    if (I->o.solver == DEM_SOLVE_CHOLMOD_DOUBLE) {
         double *bx = I->B->x;
         for (size_t e = 0; e < I->ndof; e++)
             bx[e] = -I->res[e];
@@ -819,6 +863,86 @@ static void res_norm(const dem_implicit *I, double *rmax)
     *rmax = m;
 }
 
+/* Anderson acceleration (Walker & Ni 2011, SIAM J Numer Anal 49:1715,
+ * "Anderson acceleration for fixed-point iterations", type II with depth
+ * m) of the fixed-point map x -> x + f(x), f = -J^-1 R the quasi-Newton
+ * correction: with the last m differences dX, dF of iterates and
+ * corrections, gamma = argmin |f - dF gamma| (weighted norm, normal
+ * equations) and x+ = x + f - (dX + dF) gamma. On entry I->dq = x and
+ * I->dlt = f; on return I->dlt is the step to take. */
+static void anderson(dem_implicit *I, const dem_par *par, int it)
+{
+    int m = I->o.anderson_m;
+    size_t n = I->ndof;
+    if (m <= 0)
+        return;
+    if (it == 0) {
+        I->a_n = I->a_head = 0;
+    } else {
+        double *dx = I->aDX + (size_t)I->a_head * n, *df = I->aDF + (size_t)I->a_head * n;
+        for (size_t e = 0; e < n; e++) {
+            dx[e] = I->dq[e] - I->axp[e];
+            df[e] = I->dlt[e] - I->afp[e];
+        }
+        I->a_head = (I->a_head + 1) % m;
+        if (I->a_n < m)
+            I->a_n++;
+    }
+    memcpy(I->axp, I->dq, n * sizeof(double));
+    memcpy(I->afp, I->dlt, n * sizeof(double));
+    int k = I->a_n;
+    if (k == 0)
+        return;
+    double G[16 * 16], b[16], g[16];
+    for (int i = 0; i < k; i++) {
+        const double *fi = I->aDF + (size_t)i * n;
+        b[i] = wdot(I, par, fi, I->dlt, I->o.lever_um * I->o.lever_um);
+        for (int j = 0; j <= i; j++)
+            G[i * k + j] = G[j * k + i] = wdot(I, par, fi, I->aDF + (size_t)j * n, I->o.lever_um * I->o.lever_um);
+    }
+    /* Cholesky of G (regularized by 1e-12 of its largest diagonal) */
+    double dmax = 0.0;
+    for (int i = 0; i < k; i++)
+        dmax = fmax(dmax, G[i * k + i]);
+    if (!(dmax > 0.0))
+        return;
+    for (int i = 0; i < k; i++)
+        G[i * k + i] += 1e-12 * dmax;
+    for (int j = 0; j < k; j++) {
+        double d = G[j * k + j];
+        for (int p = 0; p < j; p++)
+            d -= G[j * k + p] * G[j * k + p];
+        if (!(d > 0.0)) {
+            I->a_n = 0; /* degenerate history: start it again, take the plain correction */
+            return;
+        }
+        G[j * k + j] = sqrt(d);
+        for (int i = j + 1; i < k; i++) {
+            double v = G[i * k + j];
+            for (int p = 0; p < j; p++)
+                v -= G[i * k + p] * G[j * k + p];
+            G[i * k + j] = v / G[j * k + j];
+        }
+    }
+    for (int i = 0; i < k; i++) {
+        double v = b[i];
+        for (int p = 0; p < i; p++)
+            v -= G[i * k + p] * g[p];
+        g[i] = v / G[i * k + i];
+    }
+    for (int i = k - 1; i >= 0; i--) {
+        double v = g[i];
+        for (int p = i + 1; p < k; p++)
+            v -= G[p * k + i] * g[p];
+        g[i] = v / G[i * k + i];
+    }
+    for (int i = 0; i < k; i++) {
+        const double *dx = I->aDX + (size_t)i * n, *df = I->aDF + (size_t)i * n;
+        for (size_t e = 0; e < n; e++)
+            I->dlt[e] -= g[i] * (dx[e] + df[e]);
+    }
+}
+
 /* Newton iterations from the predictor; CARDEM_OK when converged. */
 static int newton(dem_implicit *I, dem_system *s, double h, long index, const dem_par *par, int *iters)
 {
@@ -854,6 +978,7 @@ static int newton(dem_implicit *I, dem_system *s, double h, long index, const de
             *iters = it;
             return rc;
         }
+        anderson(I, par, it);
         for (size_t e = 0; e < I->ndof; e++)
             I->dq[e] += I->dlt[e];
         norms(I, s, I->dlt, &I->st.correction_um);
@@ -871,7 +996,7 @@ long dem_implicit_step(dem_implicit *I, dem_system *s, double h, long index, con
     ctx_t C = {.I = I, .s = s, .h = h};
     run(par, I->nb, loop_save, &C);
     run(par, I->nbonds, loop_save_bonds, &C);
-    if (I->o.solver == DEM_SOLVE_CHOLMOD &&
+    if (I->o.solver != DEM_SOLVE_PCG &&
         (I->factor_index < 0 || index % I->o.refactor_every == 0 || I->factor_h != h)) {
         int rc = factorize(I, s, h, index, par);
         if (rc)
@@ -880,7 +1005,7 @@ long dem_implicit_step(dem_implicit *I, dem_system *s, double h, long index, con
     long broke_total = 0;
     for (int attempt = 0;; attempt++) {
         int iters = 0, rc = newton(I, s, h, index, par, &iters);
-        if (rc == CARDEM_ENUMERIC && I->o.solver == DEM_SOLVE_CHOLMOD && I->factor_index != index) {
+        if (rc == CARDEM_ENUMERIC && I->o.solver != DEM_SOLVE_PCG && I->factor_index != index) {
             /* a stale factor: once more with the matrix of the start of the step */
             run(par, I->nb, loop_restore, &C);
             run(par, I->nb, loop_place_start, &C);

@@ -23,7 +23,9 @@
  * and damping (kn b_n b_n^T + ks b_t b_t^T, with b_n, b_t the normal and
  * tangential displacement of the contact per body coordinate; the
  * geometric part, of order F/d against kn, is left out, so the iteration
- * is a quasi-Newton one). The step has converged when the largest
+ * is a quasi-Newton one; adding the normal force's part did not lower the
+ * iteration count on M_small, docs/models/dem.md), accelerated by
+ * Anderson mixing of the last anderson_m iterates. The step has converged when the largest
  * correction (rotations times lever_um) is below tol_um; the force of the
  * last iterate is then evaluated, so state and forces agree. More than
  * max_iter corrections fail the step (CARDEM_ENUMERIC, the stats say why).
@@ -46,7 +48,10 @@
 extern "C" {
 #endif
 
-typedef enum { DEM_SOLVE_CHOLMOD = 0, DEM_SOLVE_PCG = 1 } dem_solver;
+/** CHOLMOD's factor with the single-precision two-group solve of
+ *  dem_fsolve.h; CHOLMOD's factor with its own solve (cholmod_solve2, double);
+ *  block-Jacobi conjugate gradients. */
+typedef enum { DEM_SOLVE_CHOLMOD = 0, DEM_SOLVE_PCG = 1, DEM_SOLVE_CHOLMOD_DOUBLE = 2 } dem_solver;
 
 typedef struct {
     double rho_inf;      /**< spectral radius at an infinite step, [0, 1] */
@@ -57,6 +62,7 @@ typedef struct {
     long refactor_every; /**< CHOLMOD: a new factor on steps whose index is a multiple of this */
     double pcg_rtol;     /**< PCG: residual norm relative to the right-hand side's */
     int pcg_max_iter;    /**< PCG: iterations per solve before the step fails */
+    int anderson_m;      /**< Anderson acceleration depth of the iteration (0: plain quasi-Newton) */
 } dem_implicit_opts;
 
 /** Counters; times are wall seconds summed over the run. */

@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dem_fsolve.h"
 #include "dem_implicit.h"
 #include "dem_kernel.h"
 #include "tissue.h"
@@ -1129,9 +1130,9 @@ START_TEST(implicit_split_independent)
      * within their tolerances. */
     cdm_tissue *t = small_tissue(6, 5);
     const cardem_tissue *v = cdm_tissue_view(t);
-    dem_system *ref[2];
-    for (int sv = 0; sv < 2; sv++) {
-        dem_solver solver = sv ? DEM_SOLVE_PCG : DEM_SOLVE_CHOLMOD;
+    dem_system *ref[3];
+    for (int sv = 0; sv < 3; sv++) {
+        dem_solver solver = (dem_solver[]){DEM_SOLVE_CHOLMOD, DEM_SOLVE_PCG, DEM_SOLVE_CHOLMOD_DOUBLE}[sv];
         ref[sv] = run_implicit_tissue(v, solver, NULL, 40);
         size_t chunks[] = {1, 7, 13};
         for (int c = 0; c < 4; c++) {
@@ -1145,13 +1146,17 @@ START_TEST(implicit_split_independent)
         }
     }
     /* Newton to 1e-6 um: positions agree to well below 1e-5 um */
-    double d = 0.0;
-    for (size_t b = 0; b < ref[0]->n_bodies; b++)
-        d = fmax(d, fmax(fabs(ref[0]->x[b] - ref[1]->x[b]), fabs(ref[0]->y[b] - ref[1]->y[b])));
-    report("implicit cholmod vs pcg, largest position difference (um)", d, 0.0);
-    ck_assert_msg(d < 1e-5, "cholmod and pcg differ by %g um", d);
-    dem_free(ref[0]);
-    dem_free(ref[1]);
+    for (int sv = 1; sv < 3; sv++) {
+        double d = 0.0;
+        for (size_t b = 0; b < ref[0]->n_bodies; b++)
+            d = fmax(d, fmax(fabs(ref[0]->x[b] - ref[sv]->x[b]), fabs(ref[0]->y[b] - ref[sv]->y[b])));
+        report(sv == 1 ? "implicit cholmod (single) vs pcg, largest position difference (um)"
+                       : "implicit cholmod (single) vs cholmod (double), largest position difference (um)",
+               d, 0.0);
+        ck_assert_msg(d < 1e-5, "solver %d differs from cholmod by %g um", sv, d);
+    }
+    for (int sv = 0; sv < 3; sv++)
+        dem_free(ref[sv]);
     cdm_tissue_free(t);
 }
 END_TEST
@@ -1217,6 +1222,71 @@ START_TEST(implicit_bond_breaks)
 }
 END_TEST
 
+START_TEST(fsolve_against_cholmod)
+{
+    /* The single-precision two-group solve against CHOLMOD's own on a
+     * 5-point Laplacian of 120 x 80 nodes plus a diagonal (condition number
+     * ~ 4e3): relative error within float rounding times the condition
+     * (6e-8 x 4e3 = 2.4e-4; measured ~1e-6), most of the factor in the
+     * parallel groups, and the same bits serially and on 2 threads. */
+    const int nx = 120, ny = 80;
+    size_t n = (size_t)nx * ny;
+    cholmod_common cc;
+    cholmod_start(&cc);
+    cc.supernodal = CHOLMOD_SUPERNODAL;
+    cholmod_triplet *T = cholmod_allocate_triplet(n, n, 3 * n, -1, CHOLMOD_REAL, &cc);
+    int *Ti = T->i, *Tj = T->j;
+    double *Tx = T->x;
+    size_t k = 0;
+    for (int j = 0; j < ny; j++)
+        for (int i = 0; i < nx; i++) {
+            int c = j * nx + i;
+            Ti[k] = c, Tj[k] = c, Tx[k++] = 4.0 + 1e-3;
+            if (i + 1 < nx)
+                Ti[k] = c + 1, Tj[k] = c, Tx[k++] = -1.0;
+            if (j + 1 < ny)
+                Ti[k] = c + nx, Tj[k] = c, Tx[k++] = -1.0;
+        }
+    T->nnz = k;
+    cholmod_sparse *A = cholmod_triplet_to_sparse(T, k, &cc);
+    cholmod_factor *L = cholmod_analyze(A, &cc);
+    ck_assert(cholmod_factorize(A, L, &cc));
+    cholmod_dense *B = cholmod_zeros(n, 1, CHOLMOD_REAL, &cc);
+    double *b = B->x;
+    uint64_t st = 99;
+    for (size_t e = 0; e < n; e++)
+        b[e] = urand(&st) - 0.5;
+    cholmod_dense *X = cholmod_solve(CHOLMOD_A, L, B, &cc);
+    const double *xd = X->x;
+    dem_fsolve *F = NULL;
+    ck_assert_int_eq(dem_fsolve_update(&F, L, NULL), CARDEM_OK);
+    double *x1 = malloc(n * sizeof *x1), *x2 = malloc(n * sizeof *x2);
+    dem_fsolve_solve(F, b, x1, NULL);
+    dem_par par = {.fn = omp_for};
+    dem_fsolve_solve(F, b, x2, &par);
+    ck_assert(memcmp(x1, x2, n * sizeof *x1) == 0);
+    double num = 0.0, den = 0.0;
+    for (size_t e = 0; e < n; e++) {
+        num = fmax(num, fabs(x1[e] - xd[e]));
+        den = fmax(den, fabs(xd[e]));
+    }
+    report("fsolve: largest error / largest |x| against CHOLMOD (double)", num / den, 0.0);
+    report("fsolve: fraction of the factor in the parallel groups", dem_fsolve_parallel_fraction(F), 1.0);
+    ck_assert_msg(num / den < 2.4e-4, "relative error %g", num / den);
+    ck_assert_msg(num / den > 1e-12, "no single-precision rounding at all (%g): not the float factor?", num / den);
+    ck_assert_msg(dem_fsolve_parallel_fraction(F) > 0.8, "parallel fraction %g", dem_fsolve_parallel_fraction(F));
+    free(x1);
+    free(x2);
+    dem_fsolve_free(F);
+    cholmod_free_dense(&X, &cc);
+    cholmod_free_dense(&B, &cc);
+    cholmod_free_factor(&L, &cc);
+    cholmod_free_sparse(&A, &cc);
+    cholmod_free_triplet(&T, &cc);
+    cholmod_finish(&cc);
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("dem_kernel");
@@ -1244,6 +1314,7 @@ int main(void)
     tcase_add_test(tc, implicit_split_independent);
     tcase_add_test(tc, implicit_newton_failure);
     tcase_add_test(tc, implicit_bond_breaks);
+    tcase_add_test(tc, fsolve_against_cholmod);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);
