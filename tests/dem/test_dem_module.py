@@ -28,6 +28,13 @@ badlength: a cell whose SL takes its length out of the solvable range
            stops the run (exit 1) with one line naming the cell and time.
 zeroshear: ks = 0 (ks_over_kn 0) is a defined case: the shortened cell
            still pulls its neighbours, the run stays finite.
+implicit:  scheme implicit (every_steps 5, 0.1 ms, 100 x the explicit
+           critical step; and 0.02 ms) against the explicit real-mass run on
+           the shorten scene: positions within 3 % (1 %) of the largest
+           displacement during the ramp, 0.1 % once settled; substeps
+           > 1 refused in one line; 1 and 2 threads bit-identical for solvers
+           cholmod and pcg on a 40 x 30 tissue; a restore on a refactor
+           step repeats the uninterrupted run bit for bit.
 electrics: with strain_source cell the DEM's motion does not reach the
            electrics: the conformance scene (CRN + SAC + Rice + dem) gives
            the same bits of Vm, I_sac and strain at mass_scale 10^4,
@@ -169,6 +176,63 @@ elif case == "threads":
     moved = np.max(np.abs(a["y"][-1] - a["y"][0]))
     print(f"threads: {len(a['x'])} snapshots of {a['x'].shape[1]} cells bit-identical; largest motion {moved:.3g} um")
     assert moved > 0.01
+elif case == "implicit":
+    c = 3 * 7 + 3
+    grid = "{layout: grid, cells_x: 7, cells_y: 7}"
+    sl = f", cell: {c}, cell_SL_um: 1.71, ramp_ms: 2"
+    ex_text = scene(grid, 20, sl=sl).replace("snapshot_every_ms: 0.02", "snapshot_every_ms: 1")
+    im_text = ex_text.replace("substeps: 24", "substeps: 1, scheme: implicit, every_steps: 5, rho_inf: 0.5, "
+                              "refactor_every: 20")
+    ex, _ = run(ex_text, tag="_ex")
+    im, r = run(im_text, "--verbose", tag="_im")
+    im1, _ = run(im_text.replace("every_steps: 5", "every_steps: 1").replace("refactor_every: 20", "refactor_every: 100"),
+                 tag="_im1")
+    a, _ = fields(ex)
+    disp = np.max(np.hypot(a["x"] - a["x"][0], a["y"] - a["y"][0]))
+
+    def diff(o1, o2, settled=False):
+        p, _ = fields(o1)
+        q, _ = fields(o2)
+        e = np.hypot(p["x"] - q["x"], p["y"] - q["y"]).max(axis=1)
+        return (e[10:] if settled else e).max()
+
+    e5, e1, e5s = diff(im, ex), diff(im1, ex), diff(im, ex, True)
+    log = [l for l in r.stderr.splitlines() if "implicit:" in l]
+    print(f"implicit: largest displacement {disp:.4g} um; against the explicit run, largest over the run: "
+          f"{e5:.3g} um ({e5 / disp:.3%}) at a 0.1 ms step, {e1:.3g} um ({e1 / disp:.3%}) at 0.02 ms; after 10 ms "
+          f"{e5s:.3g} um; {log}")
+    assert log and "Newton corrections" in log[0], "the run logs its Newton counts"
+    # The transient (a 2 ms ramp of 10 % on a 7 x 7 grid, driven in steps of
+    # one electrical dt, which the explicit run's stiff modes answer) is
+    # where the schemes differ: measured 2.0 % and 0.42 %. The order of the
+    # scheme is checked on closed forms in test_dem_kernel.
+    assert disp > 1.0 and e5 < 0.03 * disp and e1 < 0.01 * disp and e1 < e5, "implicit near the explicit reference"
+    assert e5s < 1e-3 * disp, "the settled state agrees"
+    _, r = run(im_text.replace("substeps: 1,", "substeps: 2,"), expect=2, tag="_bad")
+    assert "scheme implicit takes one step per mechanics step (substeps 2 given)" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+    # threads and solvers
+    c2 = 15 * 40 + 20
+    big = scene("{layout: fibres, cells_x: 40, cells_y: 30, seed: 3}", 2, sl=f", cell: {c2}, cell_SL_um: 1.6, ramp_ms: 0.5",
+                dem=", scheme: implicit, every_steps: 5, refactor_every: 4").replace("substeps: 24", "substeps: 1")
+    big = big.replace("snapshot_every_ms: 0.02", "snapshot_every_ms: 0.5")
+    for solver in ("cholmod", "pcg"):
+        t = big.replace("scheme: implicit", f"scheme: implicit, solver: {solver}")
+        o1, _ = run(t, "--threads", "1", tag=f"_{solver}1")
+        o2, _ = run(t, "--threads", "2", tag=f"_{solver}2")
+        p, _ = fields(o1)
+        q, _ = fields(o2)
+        for k in p:
+            assert np.array_equal(p[k], q[k]), f"{solver}: {k} differs between 1 and 2 threads"
+    # restore on a refactor step (10 ms = mechanics step 100, refactor_every 20)
+    ck = os.path.join(work, "implicit_ck.h5")
+    run(im_text, "--checkpoint-every", "10", "--checkpoint", ck, tag="_first")
+    rest, _ = run(im_text, "--restore", ck, "--threads", "2", tag="_rest")
+    full, _ = fields(im)
+    got, _ = fields(rest)
+    for k in ("x", "y", "fibre_strain"):
+        assert np.array_equal(full[k][-1], got[k][-1]), f"restore: {k} at the end differs from the uninterrupted run"
+    print("implicit: 1/2 threads bit-identical (cholmod, pcg); restore at 10 ms bit-identical")
 elif case == "multirate":
     c = 3 * 7 + 3
     base = scene("{layout: grid, cells_x: 7, cells_y: 7}", 1, sl=f", cell: {c}, cell_SL_um: 1.71, ramp_ms: 0",
