@@ -3,10 +3,12 @@
  * Exit status: 0 success, 2 bad input (nothing written), 1 run failure,
  * 128+N stopped by signal N. */
 #include <getopt.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "module_loader.h"
 #include "pipeline.h"
@@ -32,7 +34,9 @@ static const char usage[] =
     "                          the end of the run and when a signal stops it\n"
     "  --restore FILE          start from a checkpoint written by the same pipeline\n"
     "  --quiet                 no progress line\n"
-    "  --verbose               module debug messages\n";
+    "  --verbose               module debug messages\n"
+    "  --predict-ms MS         check: run the first MS of the pipeline (output to a scratch file,\n"
+    "                          deleted) and print the whole run's projected wall time\n";
 
 static int exit_code(int status)
 {
@@ -148,6 +152,7 @@ static int parse_args(int argc, char **argv, cli_args *a)
                                          {"restore", required_argument, 0, 'r'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"verbose", no_argument, 0, 'v'},
+                                         {"predict-ms", required_argument, 0, 'p'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
     char *end;
@@ -191,6 +196,18 @@ static int parse_args(int argc, char **argv, cli_args *a)
         case 'v':
             a->ro.verbose = 1;
             break;
+        case 'p':
+            a->ro.predict_ms = strtod(optarg, &end);
+            if (*end || !(a->ro.predict_ms > 0) || !isfinite(a->ro.predict_ms)) {
+                fprintf(stderr, "cardem: --predict-ms '%s' must be a positive number of ms\n", optarg);
+                return 2;
+            }
+            if (strcmp(argv[1], "check")) {
+                fprintf(stderr, "cardem: --predict-ms is an option of cardem check (it times a sample, then "
+                                "projects the run)\n");
+                return 2;
+            }
+            break;
         case 'h':
             fputs(usage, stdout);
             return 0;
@@ -230,12 +247,21 @@ static int cmd_run(const cdm_modpath *mp, const cli_args *a, const char *path)
     cdm_pipeline p;
     cdm_sim *sim = NULL;
     int ran = 0;
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
     int rc = cdm_pipeline_load(&p, path, a->sets, a->n_sets, &err);
     if (!rc)
         rc = cdm_sim_build(&sim, &p, mp, &a->ro, &err);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
     if (!rc && !strcmp(a->cmd, "check")) {
         printf("%s: ok (%zu cells, %ld steps of %g ms)\n", path, cdm_sim_n_cells(sim), p.n_steps, p.dt_ms);
         cdm_sim_describe(sim, stdout);
+        if (a->ro.predict_ms > 0) {
+            fflush(stdout);
+            double setup = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+            rc = cdm_sim_predict(sim, setup, stdout, &err);
+            ran = rc != 0 && rc != CARDEM_EINVAL;
+        }
     } else if (!rc) {
         struct sigaction sa;
         memset(&sa, 0, sizeof sa);

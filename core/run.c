@@ -2,6 +2,7 @@
  * myofilament -> mechanics -> analysis, each instance every k steps; core
  * stimuli; probes, snapshots, flushes, checkpoints; progress; stopping
  * cleanly on SIGINT/SIGTERM. */
+#include <errno.h>
 #include <math.h>
 #include <signal.h>
 #include <stdint.h>
@@ -407,7 +408,8 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
     int tty = isatty(2) && !sim->opt.quiet;
     double t0 = wall_s(), last = t0;
     stop_signal = 0;
-    while (!rc && sim->step < p->n_steps) {
+    long end_step = sim->end_step > 0 && sim->end_step < p->n_steps ? sim->end_step : p->n_steps;
+    while (!rc && sim->step < end_step) {
         if (stop_signal) {
             rc = cdm_errf(err, CARDEM_EINTR, "stopped by signal %d at t = %g ms; the output file holds the run so far",
                           (int)stop_signal, (double)sim->step * dt);
@@ -444,7 +446,7 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
         update_stimuli(sim, tn);
         if (sim->out && (rc = sample(sim, tn)))
             cdm_errf(err, rc, "%s: %s while writing output", sim->output_path, cdm_strerror(rc));
-        int last_step = sim->step == p->n_steps;
+        int last_step = sim->step == end_step;
         if (!rc && (sim->step % flush_every == 0 || last_step)) {
             rc = check_finite(sim, tn, err);
             if (!rc && sim->out)
@@ -466,7 +468,8 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
      * signal stopped it (between steps: the state is whole), so that a run
      * of any length, or one stopped, can be continued from where it ended. */
     int stopped = rc == CARDEM_EINTR && stop_signal;
-    if ((!rc || stopped) && sim->opt.checkpoint_file && ckpt_step != sim->step && sim->step > sim->start_step) {
+    if ((!rc || stopped) && !sim->sampling && sim->opt.checkpoint_file && ckpt_step != sim->step &&
+        sim->step > sim->start_step) {
         cdm_err cerr = {0};
         int crc = cdm_checkpoint_write(sim, sim->opt.checkpoint_file, &cerr);
         if (crc) {
@@ -474,12 +477,15 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
             rc = crc;
         }
     }
-    if (!rc && p->output.final_state)
+    if (!rc && !sim->sampling && p->output.final_state)
         rc = cdm_checkpoint_write(sim, p->output.final_state, err);
     if (tty)
         fprintf(stderr, "\n");
-    progress(sim, t0, 1);
-    stage_times(sim);
+    sim->run_wall_s = wall_s() - t0;
+    if (!sim->sampling) {
+        progress(sim, t0, 1);
+        stage_times(sim);
+    }
     if (sim->out) {
         int arc = write_analysis(sim);
         if (arc && !rc)
@@ -491,4 +497,74 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
             rc = cdm_errf(err, crc, "%s", cerr.msg);
     }
     return rc;
+}
+
+/* ---- prediction ---------------------------------------------------------- */
+
+static void print_duration(FILE *f, double s)
+{
+    if (s < 120.0)
+        fprintf(f, "%.1f s", s);
+    else if (s < 7200.0)
+        fprintf(f, "%.1f min", s / 60.0);
+    else
+        fprintf(f, "%.2f h", s / 3600.0);
+}
+
+int cdm_sim_predict(cdm_sim *sim, double setup_s, FILE *f, cdm_err *err)
+{
+    const cdm_pipeline *p = sim->p;
+    long total = p->n_steps - sim->step;
+    long n = steps_of(sim->opt.predict_ms, p->dt_ms);
+    if (n < 1)
+        return cdm_errf(err, CARDEM_EINVAL, "--predict-ms %g is less than one step of %g ms", sim->opt.predict_ms,
+                        p->dt_ms);
+    if (n > total)
+        n = total;
+    /* the sample writes the pipeline's output to a scratch file */
+    char scratch[] = "/tmp/cardem-predict-XXXXXX";
+    char *saved = sim->output_path;
+    int fd = -1;
+    if (saved) {
+        fd = mkstemp(scratch);
+        if (fd < 0)
+            return cdm_errf(err, CARDEM_EIO, "cannot make a scratch file in /tmp for the sample: %s", strerror(errno));
+        close(fd);
+        unlink(scratch); /* HDF5 creates it */
+        sim->output_path = scratch;
+    }
+    cdm_run_options keep = sim->opt;
+    sim->opt.checkpoint_every_ms = 0;
+    sim->opt.quiet = 1;
+    sim->sampling = 1;
+    sim->end_step = sim->step + n;
+    int rc = cdm_sim_run(sim, err);
+    sim->opt = keep;
+    sim->sampling = 0;
+    sim->end_step = 0;
+    if (saved) {
+        unlink(scratch);
+        sim->output_path = saved;
+    }
+    if (rc)
+        return rc;
+    double per_step = sim->run_wall_s / (double)n, modules = 0.0;
+    double predicted = setup_s + per_step * (double)total;
+    fprintf(f, "predicted wall time: ");
+    print_duration(f, predicted);
+    fprintf(f, " for %g ms (%ld steps) on %d thread(s): setup %.3g s + %.4g s per step, from a sample of %g ms (%ld "
+               "steps, output included)\n",
+            (double)total * p->dt_ms, total, sim->threads, setup_s, per_step, (double)n * p->dt_ms, n);
+    for (size_t k = 0; k < sim->n_inst; k++) {
+        const cdm_instance *in = &sim->inst[k];
+        double s = in->step_wall_s / (double)n * (double)total;
+        modules += in->step_wall_s;
+        fprintf(f, "  %-28s ", in->name);
+        print_duration(f, s);
+        fprintf(f, " (%.1f %%)\n", 100.0 * in->step_wall_s / sim->run_wall_s);
+    }
+    fprintf(f, "  %-28s ", "stimuli, probes, output");
+    print_duration(f, (sim->run_wall_s - modules) / (double)n * (double)total);
+    fprintf(f, " (%.1f %%)\n", 100.0 * (sim->run_wall_s - modules) / sim->run_wall_s);
+    return CARDEM_OK;
 }

@@ -22,6 +22,7 @@ typedef struct {
     const char *restore_file;  /**< checkpoint to start from, or NULL */
     int quiet;                 /**< no progress, only errors and the summary */
     int verbose;               /**< debug log from modules */
+    double predict_ms;         /**< check: time a sample of this many ms and project the run (0: no) */
 } cdm_run_options;
 
 /** Build: open modules, resolve parameters and populations, link fields,
@@ -30,6 +31,14 @@ int cdm_sim_build(cdm_sim **sim, cdm_pipeline *p, const cdm_modpath *mp, const c
                   cdm_err *err);
 /** Run to the end (or until a signal asked to stop: CARDEM_EINTR). */
 int cdm_sim_run(cdm_sim *sim, cdm_err *err);
+/** Run the first sample_ms of the pipeline with its output going to a
+ *  scratch file (deleted after; no checkpoint, no final state), then print
+ *  to f the projected wall time of the whole run: setup_s plus the
+ *  sample's wall time per step times the run's steps, and each stage's
+ *  share. The sample must cover a whole cycle of any module's own
+ *  schedule (e.g. the implicit mechanics' refactor_every) to be
+ *  representative. */
+int cdm_sim_predict(cdm_sim *sim, double setup_s, FILE *f, cdm_err *err);
 /** Free everything. */
 void cdm_sim_free(cdm_sim *sim);
 

@@ -81,6 +81,9 @@ struct cdm_sim {
     int threads;                  /**< resolved thread count */
     long step;                    /**< steps done */
     long start_step;              /**< first step of this run (restore) */
+    long end_step;                /**< run up to this step (0: the pipeline's n_steps) */
+    int sampling;                 /**< a prediction's sample: no checkpoint, final state or summary */
+    double run_wall_s;            /**< wall time of the last cdm_sim_run's stepping loop (s) */
     char *output_path;            /**< output file, or NULL */
     char *checkpoint_path;        /**< default checkpoint file (owned), or NULL */
     cdm_output *out;              /**< open output, or NULL */

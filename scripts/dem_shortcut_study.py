@@ -1,20 +1,29 @@
 #!/usr/bin/python3
-"""dem_shortcut_study.py — the error and speed-up of the DEM's shortcuts:
-multi-rate (`every_steps` k: the mechanics every k electrical steps) and mass
-scaling (`mass_scale` s: the critical step grows as sqrt(s)), against the
-real-mass, every-step run.
+"""dem_shortcut_study.py — work against error of the mechanics: the explicit
+DEM's shortcuts, multi-rate (`every_steps` k: the mechanics every k
+electrical steps) and mass scaling (`mass_scale` s: the critical step grows
+as sqrt(s)), and the implicit scheme at mechanics steps of k dt, against
+the real-mass explicit run at every electrical step.
 
     scripts/dem_shortcut_study.py [--pipeline pipelines/tissue/M_strip.yaml]
-        [--settings S:K,S:K,...] [--duration-ms T] [--threads N]
+        [--settings S:K,...,iK,iK:RHO,...] [--duration-ms T] [--threads N]
         [--jobs J] [--cardem BIN] [--module-path DIR] [--keep DIR] [--reuse]
-        [--out FILE.md] [--figure FILE.png]
+        [--compare-every-ms C] [--out FILE.md] [--figure FILE.png]
 
-Each setting S:K runs the pipeline with mass_scale S, every_steps K and the
-fewest substeps whose DEM step (dt K / substeps) stays below 0.97 of the
-damped critical step (the module's own estimate for this tissue, read from
-`cardem check --verbose`, times sqrt(s); the module refuses a step above it,
-so a too-small count fails loudly rather than silently). 1:1 is the reference, with the
-pipeline's own substeps.
+Each explicit setting S:K runs the pipeline with mass_scale S, every_steps K
+and the fewest substeps whose DEM step (dt K / substeps) stays below 0.97 of
+the damped critical step (the module's own estimate for this tissue, read
+from `cardem check --verbose`, times sqrt(s); the module refuses a step above
+it, so a too-small count fails loudly rather than silently). 1:1 is the
+reference, with the pipeline's own substeps. An implicit setting iK (or
+iK:RHO) runs `scheme: implicit` with every_steps K (mechanics step K dt),
+substeps 1 and rho_inf RHO (default 0.5); its Newton corrections per step
+come from the run's log.
+
+Errors are taken at the snapshots that fall on the end of a mechanics step
+of every setting (a multiple of --compare-every-ms, default the longest
+mechanics step; between its steps a setting's fields hold their last
+values, which would count the hold, not the scheme).
 
 Errors against the reference, over all cells and 1 ms snapshots:
   SL        max |SL - SL_ref| over the reference's shortening range
@@ -71,7 +80,8 @@ def substeps_for(scale, every, ref_substeps, crit_ms):
     return max(1, math.ceil(DT_MS * every / (0.97 * crit_ms * math.sqrt(scale))))
 
 
-def run(cardem, modpath, pipe, scale, every, sub, duration, threads, out, reuse):
+def run(cardem, modpath, pipe, setting, sub, duration, threads, out, reuse):
+    scheme, scale, every, rho = setting
     log = out[:-3] + ".log"
     if reuse and os.path.exists(out) and os.path.exists(log + ".wall"):
         return open(log).read(), float(open(log + ".wall").read())
@@ -79,6 +89,8 @@ def run(cardem, modpath, pipe, scale, every, sub, duration, threads, out, reuse)
            "--set", f"time.duration_ms={duration}",
            "--set", f"stages.mechanics.mass_scale={scale:g}", "--set", f"stages.mechanics.every_steps={every}",
            "--set", f"stages.mechanics.substeps={sub}"]
+    if scheme == "implicit":
+        cmd += ["--set", "stages.mechanics.scheme=implicit", "--set", f"stages.mechanics.rho_inf={rho:g}"]
     if modpath:
         cmd += ["--module-path", modpath]
     env = lib_env(cardem)
@@ -87,10 +99,15 @@ def run(cardem, modpath, pipe, scale, every, sub, duration, threads, out, reuse)
                        env=env)
     wall = time.time() - t0
     if r.returncode:
-        sys.exit(f"dem_shortcut_study: s {scale:g} k {every}: cardem failed: {r.stderr.strip().splitlines()[-1]}")
+        sys.exit(f"dem_shortcut_study: {label(setting)}: cardem failed: {r.stderr.strip().splitlines()[-1]}")
     open(log, "w").write(r.stderr)
     open(log + ".wall", "w").write(f"{wall}\n")
     return r.stderr, wall
+
+
+def label(setting):
+    scheme, scale, every, rho = setting
+    return f"implicit k {every} rho {rho:g}" if scheme == "implicit" else f"s {scale:g} k {every}"
 
 
 def dem_seconds(log):
@@ -98,10 +115,18 @@ def dem_seconds(log):
     return float(m.group(1)) if m else float("nan")
 
 
-def load(path):
+def newton_per_step(log):
+    m = re.search(r"implicit: \d+ steps, \d+ Newton corrections \(([0-9.]+) per step", log)
+    return float(m.group(1)) if m else float("nan")
+
+
+def load(path, every_ms):
+    """Fields at the snapshots on multiples of every_ms."""
     with h5py.File(path, "r") as h:
         f = h["fields"]
-        return {k: f[k][:] for k in ("SL", "y", "fibre_strain", "I_sac")} | {
+        t = f["time_ms"][:]
+        keep = np.abs(t / every_ms - np.round(t / every_ms)) < 1e-6
+        return {k: f[k][:][keep] for k in ("SL", "y", "fibre_strain", "I_sac")} | {
             "t_act": h["analysis/activation/t_first_ms"][:]}
 
 
@@ -166,55 +191,68 @@ def main():
     ap.add_argument("--figure", help="PNG of the displacements of the top and middle rows against time")
     ap.add_argument("--figure-settings", default="1:1,4:1,10:1,100:1",
                     help="which settings the figure shows (default: the real mass and three mass scalings)")
+    ap.add_argument("--compare-every-ms", type=float, default=0.0,
+                    help="compare at snapshots on multiples of this (default: the longest mechanics step)")
     a = ap.parse_args()
-    settings = []
+    settings = []  # (scheme, mass_scale, every_steps, rho_inf)
     for item in a.settings.split(","):
         try:
-            s, k = item.split(":")
-            settings.append((float(s), int(k)))
+            if item.startswith("i"):
+                parts = item[1:].split(":")
+                settings.append(("implicit", 1.0, int(parts[0]), float(parts[1]) if len(parts) > 1 else 0.5))
+            else:
+                s_, k_ = item.split(":")
+                settings.append(("explicit", float(s_), int(k_), 1.0))
         except ValueError:
-            sys.exit(f"dem_shortcut_study: --settings: '{item}' is not SCALE:EVERY (e.g. 10:5)")
-    if (1.0, 1) not in settings:
-        settings.insert(0, (1.0, 1))
+            sys.exit(f"dem_shortcut_study: --settings: '{item}' is neither SCALE:EVERY (e.g. 10:5) nor iEVERY[:RHO] "
+                     "(e.g. i50:0.5)")
+    REF = ("explicit", 1.0, 1, 1.0)
+    if REF not in settings:
+        settings.insert(0, REF)
     os.makedirs(a.keep, exist_ok=True)
-    settings = sorted(settings, key=lambda x: (x != (1.0, 1), x))
+    settings = sorted(settings, key=lambda x: (x != REF, x))
     crit = critical_step_ms(a.cardem, a.module_path, a.pipeline)
     if DT_MS / a.ref_substeps > crit:
         sys.exit(f"dem_shortcut_study: --ref-substeps {a.ref_substeps} gives a step above the critical {crit} ms")
+    every_ms = a.compare_every_ms or max(DT_MS * k for _, _, k, _ in settings)
     jobs = {}
     with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
-        for s, k in settings:
-            sub = substeps_for(s, k, a.ref_substeps, crit)
-            out = os.path.join(a.keep, f"s{s:g}_k{k}.h5")
-            jobs[(s, k)] = (sub, out, pool.submit(run, a.cardem, a.module_path, a.pipeline, s, k, sub,
-                                                  a.duration_ms, a.threads, out, a.reuse))
+        for st in settings:
+            scheme, s_, k_, rho = st
+            sub = 1 if scheme == "implicit" else substeps_for(s_, k_, a.ref_substeps, crit)
+            out = os.path.join(a.keep, f"i{k_}_r{rho:g}.h5" if scheme == "implicit" else f"s{s_:g}_k{k_}.h5")
+            jobs[st] = (sub, out, pool.submit(run, a.cardem, a.module_path, a.pipeline, st, sub,
+                                              a.duration_ms, a.threads, out, a.reuse))
     rows, ref, ref_dem, ref_wall = [], None, None, None
-    for s, k in settings:
-        sub, out, fut = jobs[(s, k)]
+    for st in settings:
+        sub, out, fut = jobs[st]
         log, wall = fut.result()
-        data = load(out)
+        data = load(out, every_ms)
         if ref is None:
             ref, ref_dem, ref_wall = data, dem_seconds(log), wall
-        rows.append((s, k, sub, DT_MS * k / sub * 1e3, errors(data, ref), ref_dem / dem_seconds(log),
-                     ref_wall / wall))
-        print(f"s {s:g} k {k} substeps {sub}: {wall:.0f} s", file=sys.stderr)
+        rows.append((st, sub, DT_MS * st[2] / sub, errors(data, ref), newton_per_step(log),
+                     ref_dem / dem_seconds(log), ref_wall / wall))
+        print(f"{label(st)} substeps {sub}: {wall:.0f} s", file=sys.stderr)
     lines = [f"Pipeline `{os.path.relpath(a.pipeline, ROOT)}`, {a.duration_ms:g} ms, {a.threads} thread(s); "
-             f"reference: mass_scale 1, every_steps 1, substeps {a.ref_substeps}. Errors are maxima over cells "
-             "and 1 ms snapshots, relative to the reference's range (t_act: ms).", "",
-             "| mass_scale | every_steps | substeps | DEM step (us) | SL | y | fibre strain | I_sac | t_act (ms) "
-             "| DEM speed-up | run speed-up |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for s, k, sub, h, e, sd, sw in rows:
-        lines.append(f"| {s:g} | {k} | {sub} | {h:.3g} | {e['SL']:.2%} | {e['y']:.2%} | {e['fibre']:.2%} | "
-                     f"{e['I_sac']:.2%} | {e['t_act']:.3g} | {sd:.2f} | {sw:.2f} |")
+             f"reference: explicit, mass_scale 1, every_steps 1, substeps {a.ref_substeps}. Errors are maxima over "
+             f"cells and the snapshots on multiples of {every_ms:g} ms, relative to the reference's range "
+             "(t_act: ms).", "",
+             "| scheme | mass_scale | every_steps | substeps | mechanics step (ms) | rho_inf | SL | y | fibre strain "
+             "| I_sac | t_act (ms) | Newton / step | DEM speed-up | run speed-up |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for (scheme, s_, k_, rho), sub, h, e, nw, sd, sw in rows:
+        imp = scheme == "implicit"
+        lines.append(f"| {scheme} | {s_:g} | {k_} | {sub} | {h:.3g} | {f'{rho:g}' if imp else '—'} | {e['SL']:.2%} | "
+                     f"{e['y']:.2%} | {e['fibre']:.2%} | {e['I_sac']:.2%} | {e['t_act']:.3g} | "
+                     f"{f'{nw:.2f}' if imp else '—'} | {sd:.2f} | {sw:.2f} |")
     text = "\n".join(lines) + "\n"
     if a.figure:
-        with h5py.File(jobs[(1.0, 1)][1], "r") as h:
+        with h5py.File(jobs[REF][1], "r") as h:
             nx = int(h["/tissue/fibre"][:].max()) + 1
             ny = int(h["/tissue/row"][:].max()) + 1
-        show = [(float(x.split(":")[0]), int(x.split(":")[1])) for x in a.figure_settings.split(",")]
-        figure(a.figure, [(f"mass_scale {s_:g}, every_steps {k_}", jobs[(s_, k_)][1]) for s_, k_ in show
-                          if (s_, k_) in jobs], ny, nx)
+        show = [("explicit", float(x.split(":")[0]), int(x.split(":")[1]), 1.0) for x in a.figure_settings.split(",")]
+        figure(a.figure, [(f"mass_scale {st[1]:g}, every_steps {st[2]}", jobs[st][1]) for st in show
+                          if st in jobs], ny, nx)
     if a.out:
         open(a.out, "w").write(text)
     sys.stdout.write(text)

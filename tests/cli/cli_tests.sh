@@ -359,6 +359,25 @@ read_trace_example)
   [ -s "$tmp/p.png" ] || fail "example wrote no plot"
   cat "$tmp/o"
   ;;
+predict)
+  # cardem check --predict-ms: a sample of the pipeline is timed (its output
+  # goes to a scratch file that is deleted), the whole run projected; no
+  # output, checkpoint or scratch file is left behind.
+  write_good
+  before=$(ls /tmp | grep -c '^cardem-predict-' || true)
+  "$cardem" check "$tmp/good.yaml" --predict-ms 5 > "$tmp/stdout" 2> "$tmp/stderr" || fail "check --predict-ms failed: $(cat "$tmp/stderr")"
+  grep -Eq '^predicted wall time: [0-9.]+ (s|min|h) for 20 ms \(1000 steps\) on [0-9]+ thread\(s\): setup .* from a sample of 5 ms \(250 steps, output included\)$' "$tmp/stdout" \
+    || fail "no prediction line: $(cat "$tmp/stdout")"
+  grep -Eq '^  ionic:courtemanche1998 +[0-9.]+ (s|min|h) \([0-9.]+ %\)$' "$tmp/stdout" || fail "no per-stage line: $(cat "$tmp/stdout")"
+  [ ! -e "$tmp/out/run.h5" ] || fail "check --predict-ms wrote the pipeline's output file"
+  [ ! -e "$tmp/out/run.h5.ckpt.h5" ] || fail "check --predict-ms wrote a checkpoint"
+  after=$(ls /tmp | grep -c '^cardem-predict-' || true)
+  [ "$after" -le "$before" ] || fail "a scratch file was left in /tmp"
+  expect_bad predict-too-short "predict-ms 0.001 is less than one step of 0.02 ms" check "$tmp/good.yaml" --predict-ms 0.001
+  expect_bad predict-not-positive "--predict-ms '-3' must be a positive number of ms" check "$tmp/good.yaml" --predict-ms -3
+  expect_bad predict-on-run "--predict-ms is an option of cardem check" run "$tmp/good.yaml" --predict-ms 5
+  echo "ok: predict: $(head -1 "$tmp/stdout" | grep -o 'predicted.*')"
+  ;;
 snapshots)
   cat > "$tmp/g.yaml" <<YAML
 tissue: {layout: grid, cells_x: 4, cells_y: 3}
