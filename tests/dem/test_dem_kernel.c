@@ -189,7 +189,11 @@ END_TEST
 /* Case 2: shear spring between two free equal discs                   */
 /* ---------------------------------------------------------------- */
 
-static double shear_period(int locked, double ks, double h, double periods_est)
+static dem_implicit *implicit(const dem_system *s, double rho, dem_solver solver);
+
+/* Period of the shear spring of two free discs (locked: rotations fixed),
+ * by the explicit kernel or (implicit) the implicit step with rho_inf 1. */
+static double shear_period_by(int locked, double ks, double h, double periods_est, int use_implicit)
 {
     dem_system *s = two_discs(props(10.0, ks, 0.0, 0.0));
     const double v = 1e-7; /* small: the geometric coupling is O((v/omega)^2) */
@@ -203,15 +207,25 @@ static double shear_period(int locked, double ks, double h, double periods_est)
         s->omega[0] = s->omega[1] = -2.0 * v;
     }
     ck_assert_int_eq(dem_finalize(s), 0);
+    dem_implicit *I = use_implicit ? implicit(s, 1.0, DEM_SOLVE_CHOLMOD) : NULL;
     crossings c = {0};
     long steps = (long)(periods_est / h);
     for (long n = 0; n < steps; n++) {
-        dem_step(s, h, NULL);
+        if (I)
+            ck_assert_msg(dem_implicit_step(I, s, h, n, NULL) >= 0, "%s", dem_implicit_why(I));
+        else
+            dem_step(s, h, NULL);
         cross_feed(&c, s->time, s->us[0]);
     }
     double T = cross_period(&c);
+    dem_implicit_free(I);
     dem_free(s);
     return T;
+}
+
+static double shear_period(int locked, double ks, double h, double periods_est)
+{
+    return shear_period_by(locked, ks, h, periods_est, 0);
 }
 
 START_TEST(case2_shear_free_and_locked)
@@ -1007,6 +1021,25 @@ START_TEST(implicit_undamped_period_energy)
 }
 END_TEST
 
+START_TEST(implicit_shear_free_and_locked)
+{
+    /* Case 2 with the implicit step at h = 0.5: the shear modes (free
+     * omega^2 = 6 ks/m = 1, locked 2 ks/m = 1/3) against the trapezoid's
+     * period 2 pi / ((2/h) atan(omega h/2)); the normal mode (kn = 10,
+     * omega 4.47) is past the explicit limit 2/omega = 0.45 at this step. */
+    const double ks = 1.0 / 6.0, h = 0.5;
+    double wf = sqrt(6.0 * ks), wl = sqrt(2.0 * ks);
+    double Tf = shear_period_by(0, ks, h, 200 * 2 * M_PI, 1), Tl = shear_period_by(1, ks, h, 150 * 2 * M_PI * sqrt(3.0), 1);
+    double Tft = 2.0 * M_PI / ((2.0 / h) * atan(0.5 * wf * h)), Tlt = 2.0 * M_PI / ((2.0 / h) * atan(0.5 * wl * h));
+    report("implicit shear free period (h 0.5) vs trapezoid", Tf, Tft);
+    report("implicit shear locked period (h 0.5) vs trapezoid", Tl, Tlt);
+    /* crossings sampled every omega h <= 0.5 rad: within 0.5^3/24 rad, over
+     * >= 150 periods 6e-6 relative */
+    ck_assert_msg(fabs(Tf / Tft - 1.0) < 2e-5, "free: %.9f vs %.9f", Tf, Tft);
+    ck_assert_msg(fabs(Tl / Tlt - 1.0) < 2e-5, "locked: %.9f vs %.9f", Tl, Tlt);
+}
+END_TEST
+
 START_TEST(implicit_chain_lowest_mode)
 {
     /* The lowest mode of a fixed-fixed chain of 20 discs (k = m = 1,
@@ -1309,6 +1342,7 @@ int main(void)
     tcase_add_test(tc, bad_input);
     tcase_add_test(tc, implicit_damped_bond_order);
     tcase_add_test(tc, implicit_undamped_period_energy);
+    tcase_add_test(tc, implicit_shear_free_and_locked);
     tcase_add_test(tc, implicit_chain_lowest_mode);
     tcase_add_test(tc, implicit_network_energy);
     tcase_add_test(tc, implicit_split_independent);
