@@ -278,7 +278,7 @@ static const cardem_module_desc colman_desc = {
     .abi_major = CARDEM_ABI_MAJOR,
     .abi_minor = CARDEM_ABI_MINOR,
     .name = "colman2013",
-    .version = "1.6.0",
+    .version = "1.7.0",
     .stage = CARDEM_STAGE_IONIC,
     .summary = "Colman et al. 2013 human atrial cell (CRN base, Maleckar Ito/IKur, "
                "CRN Ca2+ handling; cell types and AF remodelling factors)",

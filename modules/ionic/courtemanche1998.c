@@ -168,7 +168,7 @@ static const cardem_module_desc crn_desc = {
     .abi_major = CARDEM_ABI_MAJOR,
     .abi_minor = CARDEM_ABI_MINOR,
     .name = "courtemanche1998",
-    .version = "1.4.0",
+    .version = "1.5.0",
     .stage = CARDEM_STAGE_IONIC,
     .summary = "Courtemanche-Ramirez-Nattel 1998 human atrial cell model "
                "(21 states, Rush-Larsen gates, forward Euler otherwise)",

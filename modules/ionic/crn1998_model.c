@@ -927,13 +927,47 @@ void crn1998_kv_gates_at_rest(const crn1998_params *p, double y[CRN1998_N_STATES
         y[s] = o.inf[GATE(s)];
 }
 
-int crn1998_simd_supported(void)
+int crn1998_simd_supported(int lanes)
 {
 #if CRN1998_SIMD
-    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-#else
-    return 0;
+    const int avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    if (lanes == CRN1998_LANES_AVX2)
+        return avx2;
+    if (lanes == CRN1998_LANES_AVX512)
+        return avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
 #endif
+    (void)lanes;
+    return 0;
+}
+
+int crn1998_simd_lanes(void)
+{
+    return crn1998_simd_supported(CRN1998_LANES_AVX512)  ? CRN1998_LANES_AVX512
+           : crn1998_simd_supported(CRN1998_LANES_AVX2) ? CRN1998_LANES_AVX2
+                                                         : 0;
+}
+
+void crn1998_simd_prepare(crn1998_simd_consts *c, const crn1998_params *p,
+                          const crn1998_consts *k, double dt_ms)
+{
+    c->p = p;
+    c->k = k;
+    c->dt_ms = dt_ms;
+    c->inv_Cm = 1.0 / p->Cm_pF;
+    c->inv_tau_tr = 1.0 / p->tau_tr_ms;
+    c->leak_per_Ca_up_max = k->leak_I_up / p->Ca_up_max;
+    c->inv_V_i = 1.0 / k->V_i;
+    c->V_rel_per_V_up = k->V_rel / k->V_up;
+    c->inv_3ViF = 1.0 / (3.0 * k->ViF);
+    c->inv_ViF = 1.0 / k->ViF;
+    c->NaK_scale = p->I_NaK_max * p->Ko / k->Ko_plus_Km_NaK;
+    c->NaCa_scale = p->I_NaCa_max / k->NaCa_den;
+    /* advance()'s exp(-h / tau), tau_fCa 2 ms and tau_u 8 ms (eqs. 56, 66) */
+    const double h[2] = {0.5 * dt_ms, dt_ms};
+    for (int i = 0; i < 2; ++i) {
+        c->decay_fCa[i] = exp(-h[i] / 2.0);
+        c->decay_u[i] = exp(-h[i] / 8.0);
+    }
 }
 
 int crn1998_simd_applies(const crn1998_params *p, const crn1998_consts *k, double dt_ms)

@@ -1,16 +1,20 @@
 /*
  * crn1998_simd.h — the rl2 step with the rate table (crn1998_step_k with
  * scheme CRN1998_SCHEME_RL2 and a table built for the step's dt) for
- * CRN1998_LANES cells at once: AVX2 + FMA vectors of 4 doubles, exp and
- * log from glibc's libmvec. crn1998_simd.c is compiled for AVX2 and FMA;
- * nothing there may run before crn1998_simd_supported() said yes, which is
- * why that check lives in crn1998_model.c (compiled for the baseline).
+ * several cells at once: 4 per AVX2 + FMA vector (crn1998_step4_rl2_table)
+ * or 8 per AVX-512 vector (crn1998_step8_rl2_table), exp and log from
+ * glibc's libmvec. Both are one source (crn1998_simd_kernel.h) compiled
+ * for each instruction set in crn1998_simd.c; nothing there may run before
+ * crn1998_simd_supported(lanes) said yes, which is why that check lives in
+ * crn1998_model.c (compiled for the baseline).
  *
  * Every lane is computed from its own inputs only (no cross-lane decision:
  * a lane outside the table takes the direct formulas alone), so a cell's
  * bits do not depend on which cells share its vector. They differ from
- * crn1998_step_k's by FMA contraction and libmvec's exp/log (at most 4 ulp);
- * the measured difference is in docs/performance.md ("SIMD across cells").
+ * crn1998_step_k's by FMA contraction, libmvec's exp/log (at most 4 ulp),
+ * divisions by constants done as multiplications by their reciprocals and
+ * a few fractions rewritten with one division instead of two; the measured
+ * difference is in docs/performance.md ("SIMD across cells").
  */
 #ifndef CARDEM_CRN1998_SIMD_H
 #define CARDEM_CRN1998_SIMD_H
@@ -32,8 +36,11 @@ extern "C" {
 #define CRN1998_SIMD 0
 #endif
 
-/** Cells per vector step. */
-#define CRN1998_LANES 4
+/** Cells per vector step: AVX2 (4) and AVX-512 (8); lane buffers are
+ *  CRN1998_LANES_MAX long. */
+#define CRN1998_LANES_AVX2 4
+#define CRN1998_LANES_AVX512 8
+#define CRN1998_LANES_MAX 8
 
 /** Layout of a rate-table node (crn1998_rate_table_build): x_inf of the
  *  CRN1998_TABLE_GATES gates in crn1998_table_gates order, then tau of
@@ -52,9 +59,13 @@ extern "C" {
 /** State index (crn1998_state) of the table's gate g. */
 extern const int crn1998_table_gates[CRN1998_TABLE_GATES];
 
-/** Nonzero when the CPU has AVX2 and FMA (crn1998_step4_rl2_table may
- *  run). */
-int crn1998_simd_supported(void);
+/** Nonzero when the CPU runs the vector step of `lanes` cells:
+ *  4, AVX2 and FMA (crn1998_step4_rl2_table); 8, those and AVX-512F and
+ *  AVX-512DQ (crn1998_step8_rl2_table); 0 for any other lanes. */
+int crn1998_simd_supported(int lanes);
+
+/** Lanes of the widest vector step the CPU runs (8, 4), 0 for none. */
+int crn1998_simd_lanes(void);
 
 /** Nonzero when crn1998_step4_rl2_table computes what crn1998_step_k does
  *  for p, k and dt_ms: scheme rl2, a rate table with Rush-Larsen decays
@@ -70,19 +81,57 @@ void crn1998_table_direct(const crn1998_params *p, const crn1998_consts *k, doub
                           double decay[CRN1998_TABLE_GATES],
                           double factors[CRN1998_TABLE_FACTORS]);
 
+/** What the vector steps take besides the states: the instance's
+ *  parameters and constants, the step, and values derived from them once
+ *  per step (crn1998_simd_prepare): reciprocals of the constant divisors
+ *  and the Rush-Larsen decays of the gates with a constant tau. */
+typedef struct {
+    const crn1998_params *p;
+    const crn1998_consts *k;
+    double dt_ms;
+    double inv_Cm;             /**< 1 / Cm, 1/pF */
+    double inv_tau_tr;         /**< 1 / tau_tr, 1/ms */
+    double leak_per_Ca_up_max; /**< leak_I_up / Ca_up_max, 1/ms */
+    double inv_V_i;            /**< 1 / V_i */
+    double V_rel_per_V_up;     /**< V_rel / V_up */
+    double inv_3ViF;           /**< 1 / (3 V_i F) */
+    double inv_ViF;            /**< 1 / (V_i F) */
+    double NaK_scale;          /**< I_NaK_max Ko / (Ko + Km_Ko) */
+    double NaCa_scale;         /**< I_NaCa_max / NaCa_den */
+    double decay_fCa[2], decay_u[2]; /**< exp(-h/tau) of fCa (2 ms) and u
+                                          (8 ms), h = dt/2 [0] and dt [1],
+                                          libm's exp as advance() */
+} crn1998_simd_consts;
+
+/** Fill c for a step of dt_ms with p and k (kept by pointer: they must
+ *  outlive c, and c be prepared again after any change of them). */
+void crn1998_simd_prepare(crn1998_simd_consts *c, const crn1998_params *p,
+                          const crn1998_consts *k, double dt_ms);
+
 /**
- * crn1998_step_k on CRN1998_LANES cells (crn1998_simd_applies must hold,
- * and crn1998_simd_supported): y[s][at + lane] is state s of a lane
- * (structure of arrays, as the modules store them), advanced in place;
- * the external currents in pA per lane; dV/dt at the start of the step
- * (mV/ms) into dVdt_mV_per_ms.
+ * crn1998_step_k on 4 (crn1998_step4_rl2_table) or 8
+ * (crn1998_step8_rl2_table) cells, for c->p, c->k and c->dt_ms
+ * (crn1998_simd_applies must hold, and crn1998_simd_supported for the
+ * lanes): y[s][at + lane] is state s of a lane (structure of arrays, as
+ * the modules store them), advanced in place; the external currents in pA
+ * per lane; dV/dt at the start of the step (mV/ms) into dVdt_mV_per_ms.
  */
-void crn1998_step4_rl2_table(const crn1998_params *p, const crn1998_consts *k,
-                             double *const y[CRN1998_N_STATES], size_t at, double dt_ms,
-                             const double I_stim_pA[CRN1998_LANES],
-                             const double I_gap_pA[CRN1998_LANES],
-                             const double I_sac_pA[CRN1998_LANES],
-                             double dVdt_mV_per_ms[CRN1998_LANES]);
+void crn1998_step4_rl2_table(const crn1998_simd_consts *c, double *const y[CRN1998_N_STATES],
+                             size_t at, const double *I_stim_pA, const double *I_gap_pA,
+                             const double *I_sac_pA, double *dVdt_mV_per_ms);
+void crn1998_step8_rl2_table(const crn1998_simd_consts *c, double *const y[CRN1998_N_STATES],
+                             size_t at, const double *I_stim_pA, const double *I_gap_pA,
+                             const double *I_sac_pA, double *dVdt_mV_per_ms);
+
+/** A vector step of either width. */
+typedef void (*crn1998_simd_step_fn)(const crn1998_simd_consts *c,
+                                     double *const y[CRN1998_N_STATES], size_t at,
+                                     const double *I_stim_pA, const double *I_gap_pA,
+                                     const double *I_sac_pA, double *dVdt_mV_per_ms);
+
+/** The step of `lanes` cells (4 or 8), NULL for other values or where
+ *  CRN1998_SIMD is 0. */
+crn1998_simd_step_fn crn1998_simd_step(int lanes);
 
 #ifdef __cplusplus
 }

@@ -1,9 +1,9 @@
 /*
  * crn_family_module.c — module-ABI operations shared by the CRN-family
  * ionic modules; see crn_family_module.h. The per-cell arithmetic is
- * crn1998_step_k (crn1998_model.c), or its rl2 table step on 4 cells at
- * once, crn1998_step4_rl2_table (crn1998_simd.c, `simd: auto`), and
- * nothing else.
+ * crn1998_step_k (crn1998_model.c), or its rl2 table step on 4 or 8 cells
+ * at once, crn1998_step4_rl2_table / crn1998_step8_rl2_table
+ * (crn1998_simd.c, `simd: auto|avx2|avx512`), and nothing else.
  */
 #include "crn_family_module.h"
 #include "crn1998_simd.h"
@@ -49,11 +49,13 @@ typedef struct {
     double *Vm_mV;
     double *Cai_mM;
     double step_dt_ms;          /**< dt of the step being run */
-    int simd;                   /**< nonzero: steps that crn1998_simd_applies
-                                     to run crn1998_step4_rl2_table (the
-                                     `simd` parameter allows it, the
-                                     population has at least CRN1998_LANES
-                                     cells and the CPU has AVX2 and FMA) */
+    int lanes;                  /**< nonzero: steps that crn1998_simd_applies
+                                     to run the vector step of this many
+                                     cells, simd_step (the `simd` parameter
+                                     allows it, the population has at least
+                                     that many cells and the CPU runs it) */
+    crn1998_simd_step_fn simd_step;
+    crn1998_simd_consts simd_consts; /**< prepared by each step */
 } crn_family_instance;
 
 void crn_family_destroy(void *inst)
@@ -161,16 +163,36 @@ int crn_family_create(const cardem_module_ctx *ctx, const crn_family_setup *setu
         goto fail_nomem;
     if (in->n)
         memcpy(in->cells, ctx->cells, in->n * sizeof *in->cells);
-    /* Fewer cells than lanes would step padding for most of each vector:
-     * one cell (the pacing pipelines) keeps the scalar step, and its bits. */
-    in->simd = setup->simd && in->n >= CRN1998_LANES && crn1998_simd_supported();
+    /* auto: the widest step the CPU runs; an explicit width it cannot run
+     * is refused rather than replaced, so that an A/B comparison measures
+     * what it names. Fewer cells than lanes would step padding for most of
+     * each vector: one cell (the pacing pipelines) keeps the scalar step,
+     * and its bits. */
+    const int want = setup->simd == CRN_SIMD_AUTO     ? crn1998_simd_lanes()
+                     : setup->simd == CRN_SIMD_AVX2   ? CRN1998_LANES_AVX2
+                     : setup->simd == CRN_SIMD_AVX512 ? CRN1998_LANES_AVX512
+                                                      : 0;
+    if (setup->simd >= CRN_SIMD_AVX2 && !crn1998_simd_supported(want)) {
+        crn_family_destroy(in);
+        return host->error(ctx->hctx, CARDEM_EINVAL,
+                           "%s: simd: %s, but this CPU lacks %s (or the build has no "
+                           "vector step); use simd: auto or off",
+                           name, setup->simd == CRN_SIMD_AVX2 ? "avx2" : "avx512",
+                           setup->simd == CRN_SIMD_AVX2 ? "AVX2 or FMA"
+                                                        : "AVX-512F, AVX-512DQ, AVX2 or FMA");
+    }
+    in->lanes = want && in->n >= (size_t)want ? want : 0;
+    in->simd_step = crn1998_simd_step(in->lanes);
+    if (!in->simd_step)
+        in->lanes = 0;
     host->log(ctx->hctx, CARDEM_LOG_DEBUG, "%s",
               !setup->simd                ? "scalar step (simd: off)"
-              : in->n < CRN1998_LANES     ? "scalar step (fewer cells than vector lanes)"
-              : !in->simd                 ? "scalar step (the CPU lacks AVX2 or FMA)"
-              : crn1998_simd_applies(&in->p, &in->k, ctx->dt_ms)
-                  ? "rl2 table step on 4 cells per AVX2 vector"
-                  : "scalar step (the vector step is rl2 with rates: table only)");
+              : !want                     ? "scalar step (the CPU lacks AVX2 or FMA)"
+              : in->n < (size_t)want      ? "scalar step (fewer cells than vector lanes)"
+              : !crn1998_simd_applies(&in->p, &in->k, ctx->dt_ms)
+                  ? "scalar step (the vector step is rl2 with rates: table only)"
+              : in->lanes == CRN1998_LANES_AVX512 ? "rl2 table step on 8 cells per AVX-512 vector"
+                                                  : "rl2 table step on 4 cells per AVX2 vector");
 
     /* States are set here, not in init, so that a restore done between
      * create and init (initial_state, checkpoint) is not overwritten. */
@@ -271,8 +293,8 @@ static void troponin_exchange(const crn_family_instance *in, double *Cai_mM, siz
 /* How far ahead (cells) the vector body prefetches each state array. */
 #define CRN1998_PREFETCH_CELLS 32
 
-/* The vector body: population cells in groups of CRN1998_LANES aligned to
- * the absolute index k (k / CRN1998_LANES). A whole group is stepped in
+/* The vector body: population cells in groups of L = in->lanes aligned to
+ * the absolute index k (k / L). A whole group is stepped in
  * place; one that the split cuts, or the population's last, partial
  * group, goes through a lane buffer whose other lanes hold copies of a
  * cell of this range, and only this range's cells are written back. Lanes
@@ -282,15 +304,16 @@ static void crn_family_step_range_simd(crn_family_instance *in, size_t begin, si
 {
     const double dt_ms = in->step_dt_ms;
     const double *I_stim = in->I_stim_pA, *I_gap = in->I_gap_pA, *I_sac = in->I_sac_pA;
-    for (size_t g = begin - begin % CRN1998_LANES; g < end; g += CRN1998_LANES) {
+    const size_t L = (size_t)in->lanes;
+    for (size_t g = begin - begin % L; g < end; g += L) {
         const size_t lo = g < begin ? begin : g;
-        const size_t hi = g + CRN1998_LANES < end ? g + CRN1998_LANES : end;
-        const int whole = lo == g && hi == g + CRN1998_LANES;
-        double buf[CRN1998_N_STATES][CRN1998_LANES], *lanes[CRN1998_N_STATES];
-        double stim[CRN1998_LANES], gap[CRN1998_LANES], sac[CRN1998_LANES];
-        double dVdt[CRN1998_LANES];
-        size_t cell[CRN1998_LANES];
-        for (size_t l = 0; l < CRN1998_LANES; ++l) {
+        const size_t hi = g + L < end ? g + L : end;
+        const int whole = lo == g && hi == g + L;
+        double buf[CRN1998_N_STATES][CRN1998_LANES_MAX], *lanes[CRN1998_N_STATES];
+        double stim[CRN1998_LANES_MAX], gap[CRN1998_LANES_MAX], sac[CRN1998_LANES_MAX];
+        double dVdt[CRN1998_LANES_MAX];
+        size_t cell[CRN1998_LANES_MAX];
+        for (size_t l = 0; l < L; ++l) {
             const size_t k = g + l >= lo && g + l < hi ? g + l : lo; /* pad with lo */
             cell[l] = in->cells[k];
             stim[l] = I_stim[cell[l]];
@@ -309,8 +332,7 @@ static void crn_family_step_range_simd(crn_family_instance *in, size_t begin, si
             if (prefetch)
                 __builtin_prefetch(in->y[s] + g + CRN1998_PREFETCH_CELLS, 1);
         }
-        crn1998_step4_rl2_table(&in->p, &in->k, lanes, whole ? g : 0, dt_ms, stim, gap, sac,
-                                dVdt);
+        in->simd_step(&in->simd_consts, lanes, whole ? g : 0, stim, gap, sac, dVdt);
         for (size_t k = lo; k < hi; ++k) {
             const size_t l = k - g;
             if (!whole)
@@ -333,7 +355,7 @@ static void crn_family_step_range(void *arg, size_t begin, size_t end)
     crn_family_instance *in = arg;
     const double dt_ms = in->step_dt_ms;
 #if CRN1998_SIMD
-    if (in->simd && crn1998_simd_applies(&in->p, &in->k, dt_ms)) {
+    if (in->lanes && crn1998_simd_applies(&in->p, &in->k, dt_ms)) {
         crn_family_step_range_simd(in, begin, end);
         return;
     }
@@ -367,6 +389,8 @@ int crn_family_step(void *inst, double t_ms, double dt_ms)
                                "dt the instance was created with",
                                dt_ms, in->dt_max_ms);
     in->step_dt_ms = dt_ms;
+    if (in->lanes)
+        crn1998_simd_prepare(&in->simd_consts, &in->p, &in->k, dt_ms);
     int rc = in->host->parallel_for(in->hctx, in->n, crn_family_step_range, in);
     if (rc != CARDEM_OK)
         return rc;

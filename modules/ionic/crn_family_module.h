@@ -29,13 +29,23 @@ typedef struct {
                                   right-hand side at the start of the last
                                   step; overwritten every step, so restoring
                                   it changes nothing */
-    int simd;                /**< nonzero: the rl2 table step may run 4
-                                  cells per vector (crn1998_simd.h) when
-                                  the CPU has AVX2 and FMA; 0: always the
-                                  scalar crn1998_step_k */
+    int simd;                /**< crn_family_simd: whether and how wide
+                                  the rl2 table step may run on several
+                                  cells per vector (crn1998_simd.h); off:
+                                  always the scalar crn1998_step_k */
     int troponin;            /**< crn_family_troponin: whose troponin
                                   buffers the myoplasmic Ca2+ */
 } crn_family_setup;
+
+/** The vector step (parameter `simd`, in its choice order). */
+typedef enum {
+    CRN_SIMD_OFF = 0,    /**< the scalar step always */
+    CRN_SIMD_AUTO = 1,   /**< the widest the CPU runs: 8 lanes with
+                              AVX-512F/DQ, else 4 with AVX2 + FMA, else
+                              the scalar step */
+    CRN_SIMD_AVX2 = 2,   /**< 4 lanes; refused where the CPU lacks them */
+    CRN_SIMD_AVX512 = 3, /**< 8 lanes; refused where the CPU lacks them */
+} crn_family_simd;
 
 /** Who owns the troponin Ca2+ buffer (parameter `troponin`). */
 typedef enum {
@@ -91,17 +101,21 @@ typedef enum {
      "with linear interpolation (faster; its error is in docs/performance.md)", \
      "direct|table"}
 
-/** Parameter declaration of the vector step (crn_family_setup.simd),
- *  shared by the CRN-family modules: off (the scalar step always) or auto
- *  (4 cells per AVX2 vector for scheme rl2 with rates table, when the CPU
- *  has AVX2 and FMA and the population at least 4 cells); `dflt` 0 or 1. */
+/** Parameter declaration of the vector step (crn_family_setup.simd,
+ *  crn_family_simd), shared by the CRN-family modules: off (the scalar step
+ *  always), auto (for scheme rl2 with rates table, 8 cells per AVX-512
+ *  vector or 4 per AVX2 vector, the widest the CPU has, when the population
+ *  has at least that many cells), avx2 or avx512 (that width, refused
+ *  where the CPU lacks it); `dflt` a crn_family_simd. */
 #define CRN_FAMILY_SIMD_PARAM(dflt)                                             \
-    {"simd", CARDEM_PARAM_CHOICE, (dflt), "1", 0.0, 1.0,                        \
-     "vector step: off (scalar, one cell at a time) or auto (rl2 with rates "  \
-     "table on 4 cells per AVX2 + FMA vector when the CPU has them and the "   \
-     "population has at least 4 cells; not bit-identical to off, within "      \
-     "rounding, about 3x faster; docs/performance.md)",                        \
-     "off|auto"}
+    {"simd", CARDEM_PARAM_CHOICE, (dflt), "1", 0.0, 3.0,                        \
+     "vector step: off (scalar, one cell at a time), auto (rl2 with rates "    \
+     "table on 8 cells per AVX-512 vector or 4 per AVX2 + FMA vector, the "    \
+     "widest the CPU has, when the population has at least that many "        \
+     "cells), avx2 or avx512 (that width; refused where the CPU lacks it); "   \
+     "not bit-identical to off, within rounding, 3-5x faster; "                \
+     "docs/performance.md)",                                                   \
+     "off|auto|avx2|avx512"}
 
 /** The fields every CRN-family module declares (same table for all). */
 extern const cardem_field_decl crn_family_fields[7];

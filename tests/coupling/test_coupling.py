@@ -142,11 +142,13 @@ output: {file: unused.h5, snapshot_every_ms: 5, snapshot_fields: [Vm, I_gap]}
     assert same
     assert np.isfinite(res[0][1]).sum() > 0.5 * res[0][1].size  # the wave got somewhere
 elif case == "threads_simd":
-    # colman2013's vector step (simd: auto, 4 cells per AVX2 vector): 1230
-    # cells, so 2 threads split the population at cell 615, inside a group
-    # of 4; the cut group goes through a lane buffer, and every cell must
-    # keep its bits. Against simd: off the differences are rounding-sized
-    # (docs/performance.md, "SIMD across cells"); an unknown value is refused.
+    # colman2013's vector steps (simd: avx2, 4 cells per vector; avx512, 8;
+    # auto, the widest the CPU has): 1230 cells, so 2 threads split the
+    # population at cell 615, inside a group of 4 and of 8; the cut group
+    # goes through a lane buffer, and every cell must keep its bits. Against
+    # simd: off the differences are rounding-sized (docs/performance.md,
+    # "SIMD across cells"); an unknown value is refused, and so is a width
+    # the CPU lacks.
     text = """
 tissue: {layout: fibres, cells_x: 41, cells_y: 30, seed: 5}
 time: {duration_ms: 20, dt_ms: 0.02}
@@ -159,28 +161,45 @@ stimuli:
   - {name: s1, t_ms: 1, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [24, 30]}}
 output: {file: unused.h5, snapshot_every_ms: 1, snapshot_fields: [Vm], snapshot_precision: double}
 """
+    with open("/proc/cpuinfo") as f:
+        flags = next((ln.split() for ln in f if ln.startswith("flags")), [])
+    has = {"avx2": "avx2" in flags and "fma" in flags}
+    has["avx512"] = has["avx2"] and "avx512f" in flags and "avx512dq" in flags
+    widest = "avx512" if has["avx512"] else "avx2" if has["avx2"] else None
     res = {}
-    for simd, th in (("auto", "1"), ("auto", "2"), ("off", "1")):
+    for simd, th in (("off", "1"), ("auto", "1"), ("auto", "2"), ("avx2", "1"), ("avx2", "2"),
+                     ("avx512", "1"), ("avx512", "2")):
+        if simd in has and not has[simd]:
+            _, r = run(text, "--set", "stages.ionic.simd=" + simd, expect=1)
+            msg = r.stderr.strip()
+            print(f"threads_simd: simd {simd} on a CPU without it, refused: {msg}")
+            assert "simd: " + simd in msg and "lacks" in msg, msg
+            continue
         out, _ = run(text, "--threads", th, "--set", "stages.ionic.simd=" + simd)
         with h5py.File(out, "r") as f:
             res[simd + th] = (f["/fields/Vm"][:], f["/analysis/activation/t_first_ms"][:])
-    (v1, a1), (v2, a2), (v0, a0) = res["auto1"], res["auto2"], res["off1"]
-    same = np.array_equal(v1, v2) and np.array_equal(a1, a2, equal_nan=True)
-    print(f"threads_simd: simd auto, Vm snapshots and activation times bit-identical on 1 and 2 threads: {same}")
-    assert same
-    assert np.isfinite(a1).sum() > 0.5 * a1.size  # the wave got somewhere
-    dv, da = np.max(np.abs(v1 - v0)), np.nanmax(np.abs(a1 - a0))
-    print(f"threads_simd: simd auto vs off, max |dVm| {dv:.2e} mV, max |d t_act| {da:.2e} ms")
-    assert np.array_equal(np.isnan(a1), np.isnan(a0))
-    assert dv < 1e-9 and da < 1e-9, (dv, da)  # measured 2.2e-13 mV, 8.9e-16 ms
-    with open("/proc/cpuinfo") as f:
-        flags = next((ln.split() for ln in f if ln.startswith("flags")), [])
-    if "avx2" in flags and "fma" in flags:
-        assert dv > 0.0, "simd auto gave the scalar bits: the vector step did not run"
+    v0, a0 = res["off1"]
+    assert np.isfinite(a0).sum() > 0.5 * a0.size  # the wave got somewhere
+    for simd in ("auto", "avx2", "avx512"):
+        if simd + "1" not in res:
+            continue
+        (v1, a1), (v2, a2) = res[simd + "1"], res[simd + "2"]
+        same = np.array_equal(v1, v2) and np.array_equal(a1, a2, equal_nan=True)
+        print(f"threads_simd: simd {simd}, Vm snapshots and activation times bit-identical on 1 and 2 threads: {same}")
+        assert same
+        dv, da = np.max(np.abs(v1 - v0)), np.nanmax(np.abs(a1 - a0))
+        print(f"threads_simd: simd {simd} vs off, max |dVm| {dv:.2e} mV, max |d t_act| {da:.2e} ms")
+        assert np.array_equal(np.isnan(a1), np.isnan(a0))
+        assert dv < 1e-9 and da < 1e-9, (dv, da)  # measured 2.2e-13 mV, 8.9e-16 ms
+        assert dv > 0.0, f"simd {simd} gave the scalar bits: the vector step did not run"
+    if widest:
+        same = all(np.array_equal(x, y, equal_nan=True) for x, y in zip(res["auto1"], res[widest + "1"]))
+        print(f"threads_simd: simd auto is {widest}: {same}")
+        assert same
     _, r = run(text, "--set", "stages.ionic.simd=fast", expect=2)
     msg = r.stderr.strip()
     print("threads_simd: refused:", msg)
-    assert "simd" in msg and "off" in msg and "auto" in msg, msg
+    assert all(w in msg for w in ("simd", "off", "auto", "avx2", "avx512")), msg
 elif case == "plane_wave":
     # The small E pipeline (colman2013 control, D = 600 nS, study layout),
     # from the model's own initial state so no paced file is needed: a

@@ -86,8 +86,8 @@ static double thread_cpu_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* crn_run_stepper's loop; simd: every cell in CRN1998_LANES lanes of
- * crn1998_step4_rl2_table, lane 0 sampled. */
+/* crn_run_stepper's loop; simd (4 or 8): the cell in that many lanes of
+ * the vector step, lane 0 sampled. */
 static int run_stepper(const crn1998_params *p, const double y0[CRN1998_N_STATES],
                        double dt_ms, const crn_protocol *pr, crn_samples *last,
                        double *vmax_beat, double *cpu_s, int simd)
@@ -97,12 +97,12 @@ static int run_stepper(const crn1998_params *p, const double y0[CRN1998_N_STATES
     if (fabs(steps_beat * dt_ms - pr->bcl_ms) > 1e-9 ||
         fabs(steps_stim * dt_ms - pr->stim_ms) > 1e-9)
         return -2;
-    double y[CRN1998_N_STATES], y4[CRN1998_N_STATES][CRN1998_LANES];
+    double y[CRN1998_N_STATES], y4[CRN1998_N_STATES][CRN1998_LANES_MAX];
     double *lanes[CRN1998_N_STATES];
     memcpy(y, y0, sizeof y);
     for (int s = 0; s < CRN1998_N_STATES; ++s) {
         lanes[s] = y4[s];
-        for (int l = 0; l < CRN1998_LANES; ++l)
+        for (int l = 0; l < CRN1998_LANES_MAX; ++l)
             y4[s][l] = y0[s];
     }
     crn1998_consts kc; /* once, as the modules do */
@@ -110,11 +110,14 @@ static int run_stepper(const crn1998_params *p, const double y0[CRN1998_N_STATES
     kc.table_dt_ms = dt_ms; /* the table with its Rush-Larsen decays, as crn_family_module builds it */
     if (p->rate_table && crn1998_rate_table_build(&kc, p) != 0)
         return -3;
-    if (simd && !(crn1998_simd_supported() && crn1998_simd_applies(p, &kc, dt_ms))) {
+    const crn1998_simd_step_fn step = crn1998_simd_step(simd);
+    if (simd && !(step && crn1998_simd_supported(simd) && crn1998_simd_applies(p, &kc, dt_ms))) {
         crn1998_rate_table_free(&kc);
         return -4;
     }
-    const double zero[CRN1998_LANES] = {0.0};
+    crn1998_simd_consts sc;
+    crn1998_simd_prepare(&sc, p, &kc, dt_ms);
+    const double zero[CRN1998_LANES_MAX] = {0.0};
     const double c0 = thread_cpu_s();
     int rc = 0;
     for (int k = 1; k <= pr->beats && rc == 0; ++k) {
@@ -124,11 +127,12 @@ static int run_stepper(const crn1998_params *p, const double y0[CRN1998_N_STATES
             const double I_stim_pA = n < steps_stim ? pr->stim_pA : 0.0;
             double V, Ca, dV;
             if (simd) {
-                const double stim[CRN1998_LANES] = {I_stim_pA, I_stim_pA, I_stim_pA, I_stim_pA};
-                double dV4[CRN1998_LANES];
+                double stim[CRN1998_LANES_MAX], dV4[CRN1998_LANES_MAX];
+                for (int l = 0; l < CRN1998_LANES_MAX; ++l)
+                    stim[l] = I_stim_pA;
                 V = y4[CRN1998_V][0];
                 Ca = y4[CRN1998_CAI][0];
-                crn1998_step4_rl2_table(p, &kc, lanes, 0, dt_ms, stim, zero, zero, dV4);
+                step(&sc, lanes, 0, stim, zero, zero, dV4);
                 dV = dV4[0];
             } else {
                 V = y[CRN1998_V];
@@ -159,9 +163,9 @@ int crn_run_stepper(const crn1998_params *p, const double y0[CRN1998_N_STATES],
 
 int crn_run_stepper_simd(const crn1998_params *p, const double y0[CRN1998_N_STATES],
                          double dt_ms, const crn_protocol *pr, crn_samples *last,
-                         double *vmax_beat, double *cpu_s)
+                         double *vmax_beat, double *cpu_s, int lanes)
 {
-    return run_stepper(p, y0, dt_ms, pr, last, vmax_beat, cpu_s, 1);
+    return run_stepper(p, y0, dt_ms, pr, last, vmax_beat, cpu_s, lanes);
 }
 
 int crn_gsl_rhs(double t, const double y[], double dydt[], void *arg)

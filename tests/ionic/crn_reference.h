@@ -64,13 +64,15 @@ int crn_run_stepper(const crn1998_params *p, const double y0[CRN1998_N_STATES],
                     double dt_ms, const crn_protocol *pr, crn_samples *last,
                     double *vmax_beat, double *cpu_s);
 
-/** crn_run_stepper with crn1998_step4_rl2_table (the modules' `simd:
- *  auto`): the cell in all CRN1998_LANES lanes, lane 0 sampled. p must ask
- *  for scheme rl2 with the rate table; -4 when the vector step does not
- *  apply (or the CPU lacks AVX2 / FMA), else as crn_run_stepper. */
+/** crn_run_stepper with the vector step of `lanes` cells (4:
+ *  crn1998_step4_rl2_table, the modules' `simd: avx2`; 8:
+ *  crn1998_step8_rl2_table, `simd: avx512`): the cell in all lanes, lane 0
+ *  sampled. p must ask for scheme rl2 with the rate table; -4 when the
+ *  vector step does not apply (or the CPU lacks its instructions), else as
+ *  crn_run_stepper. */
 int crn_run_stepper_simd(const crn1998_params *p, const double y0[CRN1998_N_STATES],
                          double dt_ms, const crn_protocol *pr, crn_samples *last,
-                         double *vmax_beat, double *cpu_s);
+                         double *vmax_beat, double *cpu_s, int lanes);
 
 /** Argument of crn_gsl_rhs: the constants and the stimulus in force. */
 typedef struct {

@@ -5,7 +5,7 @@
  * docs/performance.md; tests/ionic/test_crn_schemes.c asserts the default.
  *
  *   crn_scheme_study --model crn|colman|colman_af3 [--beats N] [--tol EPS]
- *                    [--schemes rush_larsen,euler,rl2,rl2+table,rl2+table+simd]
+ *                    [--schemes rush_larsen,euler,rl2,rl2+table,rl2+table+simd,rl2+table+simd8]
  *                    [--dts 0.001,...]
  *
  * Protocol (crn_reference.h): from the module's initial state, N beats
@@ -14,8 +14,10 @@
  * limits (the line says limit_ok=0 there), so the table can show what
  * the refusal prevents. "S+table": scheme S with the gate rate table
  * (modules' `rates: table`); "rl2+table+simd": that on four cells per AVX2
- * vector (crn1998_step4_rl2_table, the modules' `simd: auto`; the cell in
- * every lane, so ns_per_step is cpu_s / (4 steps), per cell). Output: one `ref ...` line, then one `run ...`
+ * vector (crn1998_step4_rl2_table, the modules' `simd: avx2`), and
+ * "rl2+table+simd8" on eight per AVX-512 vector (crn1998_step8_rl2_table,
+ * `simd: avx512`; the cell in every lane, so ns_per_step is
+ * cpu_s / (lanes x steps), per cell). Output: one `ref ...` line, then one `run ...`
  * line per scheme and dt (key=value; cpu_s is the thread CPU time of the
  * stepping, ns_per_step = cpu_s / steps).
  */
@@ -34,13 +36,17 @@
 
 static const char *const scheme_names[] = {"rush_larsen", "euler", "rl2"};
 
-/* "rl2", "rl2+table" (the rate table, crn1998_rate_table_build) or
- * "rl2+table+simd" (crn1998_step4_rl2_table). */
+/* "rl2", "rl2+table" (the rate table, crn1998_rate_table_build),
+ * "rl2+table+simd" (crn1998_step4_rl2_table; *simd = 4 lanes) or
+ * "rl2+table+simd8" (crn1998_step8_rl2_table; 8). */
 static int scheme_index(const char *name, int *table, int *simd)
 {
     const char *plus = strchr(name, '+');
     const size_t len = plus ? (size_t)(plus - name) : strlen(name);
-    *simd = plus && !strcmp(plus, "+table+simd");
+    *simd = !plus                           ? 0
+            : !strcmp(plus, "+table+simd")  ? CRN1998_LANES_AVX2
+            : !strcmp(plus, "+table+simd8") ? CRN1998_LANES_AVX512
+                                            : 0;
     *table = plus && (*simd || !strcmp(plus, "+table"));
     if (plus && !*table) return -1;
     for (int i = 0; i < 3; ++i)
@@ -127,10 +133,10 @@ int main(int argc, char **argv)
             d = *end ? end + 1 : end;
             double cpu = 0.0;
             w0 = wall_s();
-            const int rc = simd ? crn_run_stepper_simd(&p, y0, dt, &pr, &s, vmax, &cpu)
+            const int rc = simd ? crn_run_stepper_simd(&p, y0, dt, &pr, &s, vmax, &cpu, simd)
                                 : crn_run_stepper(&p, y0, dt, &pr, &s, vmax, &cpu);
             const double w = wall_s() - w0;
-            const long steps = lround(pr.beats * pr.bcl_ms / dt) * (simd ? CRN1998_LANES : 1);
+            const long steps = lround(pr.beats * pr.bcl_ms / dt) * (simd ? simd : 1);
             int fired = rc == 0;
             for (int k = 0; k < pr.beats && fired; ++k) fired = vmax[k] > 0.0;
             printf("run model=%s scheme=%s dt=%g limit_ok=%d finite=%d fired=%d steps=%ld "

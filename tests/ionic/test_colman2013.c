@@ -119,7 +119,7 @@ START_TEST(test_defaults)
 {
     const cardem_module_desc *d = cardem_module_descriptor();
     ck_assert_str_eq(d->name, "colman2013");
-    ck_assert_str_eq(d->version, "1.6.0");
+    ck_assert_str_eq(d->version, "1.7.0");
     ck_assert_int_eq(d->stage, CARDEM_STAGE_IONIC);
     crn1998_params p;
     colman_params(&p);

@@ -189,36 +189,49 @@ START_TEST(test_rate_table_biomarkers)
 }
 END_TEST
 
-/* The vector step (crn1998_step4_rl2_table, the modules' `simd: auto`)
- * against the scalar one, both rl2 with the rate table at dt 0.02 ms:
- * biomarkers of the 10th beat at 1 Hz. Not bit-identical (FMA, libmvec's
- * exp and log); bounds 100-200x the largest differences measured on the
+/* The vector steps (crn1998_step4_rl2_table and crn1998_step8_rl2_table,
+ * the modules' `simd: avx2` and `avx512`) against the scalar one, all rl2
+ * with the rate table at dt 0.02 ms: biomarkers of the 10th beat at 1 Hz.
+ * Not bit-identical (FMA, libmvec's exp and log, reciprocals of constant
+ * divisors); bounds 100-200x the largest differences measured on the
  * development machine (AMD EPYC, Debian 12, gcc 12, glibc 2.36; printed
- * by the test; docs/performance.md, "SIMD across cells"). */
+ * by the test; docs/performance.md, "SIMD across cells"). A width the CPU
+ * cannot run is skipped with a line that says so. */
 typedef struct {
     const char *model;
     double APD90_ms, V_max_mV, dVdt_max, Cai_peak_rel;
 } simd_bound;
 
 static const simd_bound simd_bounds[] = {
-    /* measured: APD90 -5.1e-12 ms, V_max +7.1e-15 mV, dV/dt max -2.3e-13
-     * mV/ms, peak Cai -5.0e-14 relative */
+    /* measured, 4 and 8 lanes alike: APD90 -1.1e-11 ms, V_max +3.9e-14 mV, dV/dt max
+     * +2.8e-13 mV/ms, peak Cai -1.3e-13 relative */
     {"crn", 1e-9, 1e-11, 1e-10, 1e-11},
-    /* measured: -4.8e-13, +2.8e-14, +4.0e-13, -1.4e-14 */
+    /* measured: -4.8e-12, +2.1e-14, +6.3e-13, -1.1e-13 */
     {"colman", 1e-9, 1e-11, 1e-10, 1e-11},
-    /* measured: -5.7e-14, -1.4e-14, 0, -1.8e-15 */
+    /* measured: -7.3e-13, -5.0e-14, +5.3e-12, -1.7e-13 */
     {"colman_af3", 1e-9, 1e-11, 1e-10, 1e-11},
-    /* measured (colman2013 with `ik1: maleckar2009`, g_K1 0.062): -3.8e-12, -4.3e-14, -1.9e-12, -3.9e-14 */
+    /* measured (colman2013 with `ik1: maleckar2009`, g_K1 0.062): -1.2e-11, -9.2e-14, +2.6e-12, -9.4e-14 */
     {"colman_ik1m", 1e-9, 1e-11, 1e-10, 1e-11},
 };
+#define N_SIMD_BOUNDS ((int)(sizeof simd_bounds / sizeof simd_bounds[0]))
+
+/* Loop index i of a vector-step test: lanes 4 for the first n, 8 after. */
+static int simd_lanes_of(int i, int n) { return i < n ? CRN1998_LANES_AVX2 : CRN1998_LANES_AVX512; }
+
+static int simd_skip(int lanes)
+{
+    if (crn1998_simd_supported(lanes))
+        return 0;
+    printf("simd: this CPU cannot run the %d-lane vector step; not run\n", lanes);
+    return 1;
+}
 
 START_TEST(test_simd_biomarkers)
 {
-    if (!crn1998_simd_supported()) {
-        printf("simd: this CPU lacks AVX2 or FMA; the vector step is not run\n");
+    const int lanes = simd_lanes_of(_i, N_SIMD_BOUNDS);
+    if (simd_skip(lanes))
         return;
-    }
-    const simd_bound *e = &simd_bounds[_i];
+    const simd_bound *e = &simd_bounds[_i % N_SIMD_BOUNDS];
     crn1998_params p;
     double y0[CRN1998_N_STATES];
     configure(e->model, &p, y0);
@@ -228,11 +241,11 @@ START_TEST(test_simd_biomarkers)
     crn_samples s = {0};
     ck_assert_int_eq(crn_run_stepper(&p, y0, DEFAULT_DT_MS, &pr, &s, NULL, NULL), 0);
     const crn_biomarkers a = crn_beat_biomarkers(&s);
-    ck_assert_int_eq(crn_run_stepper_simd(&p, y0, DEFAULT_DT_MS, &pr, &s, NULL, NULL), 0);
+    ck_assert_int_eq(crn_run_stepper_simd(&p, y0, DEFAULT_DT_MS, &pr, &s, NULL, NULL, lanes), 0);
     const crn_biomarkers v = crn_beat_biomarkers(&s);
-    printf("simd vs scalar, %s rl2+table dt %g, beat %d: APD90 %+.2e ms, V_max %+.2e mV, "
+    printf("simd (%d lanes) vs scalar, %s rl2+table dt %g, beat %d: APD90 %+.2e ms, V_max %+.2e mV, "
            "dV/dt max %+.2e mV/ms, peak Cai %+.2e (relative)\n",
-           e->model, DEFAULT_DT_MS, pr.beats, v.APD90 - a.APD90, v.V_max - a.V_max,
+           lanes, e->model, DEFAULT_DT_MS, pr.beats, v.APD90 - a.APD90, v.V_max - a.V_max,
            v.dVdt_max - a.dVdt_max, (v.Cai_peak - a.Cai_peak) / a.Cai_peak);
     ck_assert_double_le(fabs(v.APD90 - a.APD90), e->APD90_ms);
     ck_assert_double_le(fabs(v.V_max - a.V_max), e->V_max_mV);
@@ -243,75 +256,81 @@ START_TEST(test_simd_biomarkers)
 END_TEST
 
 /* One vector step against crn1998_step_k lane by lane, along a beat of
- * the AF3 and the CRN cell (the kernel options of each below): lanes in
- * the table, below and above it (the direct formulas), with different
- * stimulus, gap and SAC currents; and the same cells in rotated lanes
- * give the same bits (no lane sees another). */
+ * the AF3 and the CRN cell (the kernel options of each below), for 4 and
+ * 8 lanes: lanes in the table, below and above it (the direct formulas),
+ * with different stimulus, gap and SAC currents; and the same cells in
+ * rotated lanes give the same bits (no lane sees another). */
 START_TEST(test_simd_step)
 {
-    if (!crn1998_simd_supported()) {
-        printf("simd: this CPU lacks AVX2 or FMA; the vector step is not run\n");
+    const int L = simd_lanes_of(_i, 2);
+    if (simd_skip(L))
         return;
-    }
+    const int crn = _i % 2;
     crn1998_params p;
     double y[CRN1998_N_STATES];
-    configure(_i ? "crn" : "colman_af3", &p, y);
+    configure(crn ? "crn" : "colman_af3", &p, y);
     p.scheme = CRN1998_SCHEME_RL2;
     p.rate_table = 1;
     /* AF3: Nai/Ki clamped, Ca2+ stepped through its totals, the stimulus
      * carries K+ (the module's defaults); crn: dynamic Nai and Ki, plain
      * forward Euler on free Ca2+, a stimulus that moves no ion */
-    p.clamp_Nai_Ki = !_i;
-    p.step_ca_totals = !_i;
-    p.stim_carries_K = !_i;
+    p.clamp_Nai_Ki = !crn;
+    p.step_ca_totals = !crn;
+    p.stim_carries_K = !crn;
     crn1998_consts k;
     crn1998_consts_init(&k, &p);
     k.table_dt_ms = DEFAULT_DT_MS;
     ck_assert_int_eq(crn1998_rate_table_build(&k, &p), 0);
     ck_assert(crn1998_simd_applies(&p, &k, DEFAULT_DT_MS));
     ck_assert(!crn1998_simd_applies(&p, &k, 0.5 * DEFAULT_DT_MS));
-    const double V_lane[CRN1998_LANES] = {0.0, -130.0, 95.0, 0.0137}; /* lane 0: y's V */
-    const double stim[CRN1998_LANES] = {2000.0, 0.0, -300.0, 150.0};
-    const double gap[CRN1998_LANES] = {0.0, 1500.0, -800.0, 20.0};
-    const double sac[CRN1998_LANES] = {0.0, -40.0, 60.0, 5.0};
+    crn1998_simd_consts sc;
+    crn1998_simd_prepare(&sc, &p, &k, DEFAULT_DT_MS);
+    const crn1998_simd_step_fn step = crn1998_simd_step(L);
+    ck_assert(step != NULL);
+    /* lane 0: y's V; 3 and 7: y's V plus this; the others: this V */
+    const double V_lane[CRN1998_LANES_MAX] = {0.0, -130.0, 95.0, 0.0137, -101.0, 81.0, -40.0, -0.02};
+    const double stim[CRN1998_LANES_MAX] = {2000.0, 0.0, -300.0, 150.0, 0.0, 700.0, 0.0, -20.0};
+    const double gap[CRN1998_LANES_MAX] = {0.0, 1500.0, -800.0, 20.0, 300.0, 0.0, -50.0, 5.0};
+    const double sac[CRN1998_LANES_MAX] = {0.0, -40.0, 60.0, 5.0, 0.0, 10.0, -7.0, 0.0};
     double worst[CRN1998_N_STATES + 1] = {0.0};
     for (long n = 0; n < 50000; ++n) {
         if (n % 250 == 0) {
-            double y4[CRN1998_N_STATES][CRN1998_LANES], r4[CRN1998_N_STATES][CRN1998_LANES];
+            double yv[CRN1998_N_STATES][CRN1998_LANES_MAX], rv[CRN1998_N_STATES][CRN1998_LANES_MAX];
             double *lanes[CRN1998_N_STATES], *rot[CRN1998_N_STATES];
-            double ys[CRN1998_LANES][CRN1998_N_STATES], dV4[CRN1998_LANES], dVr[CRN1998_LANES];
-            double stim_r[CRN1998_LANES], gap_r[CRN1998_LANES], sac_r[CRN1998_LANES];
-            for (int l = 0; l < CRN1998_LANES; ++l) {
+            double ys[CRN1998_LANES_MAX][CRN1998_N_STATES], dVv[CRN1998_LANES_MAX];
+            double dVr[CRN1998_LANES_MAX];
+            double stim_r[CRN1998_LANES_MAX], gap_r[CRN1998_LANES_MAX], sac_r[CRN1998_LANES_MAX];
+            for (int l = 0; l < L; ++l) {
                 memcpy(ys[l], y, sizeof y);
-                if (l) ys[l][CRN1998_V] = V_lane[l] + (l == 3 ? y[CRN1998_V] : 0.0);
-                const int r = (l + 1) % CRN1998_LANES; /* lane l of the rotation holds cell r */
+                if (l) ys[l][CRN1998_V] = V_lane[l] + (l % 4 == 3 ? y[CRN1998_V] : 0.0);
+                const int r = (l + 1) % L; /* lane l of the rotation holds cell r */
                 stim_r[l] = stim[r];
                 gap_r[l] = gap[r];
                 sac_r[l] = sac[r];
             }
             for (int st = 0; st < CRN1998_N_STATES; ++st) {
-                lanes[st] = y4[st];
-                rot[st] = r4[st];
-                for (int l = 0; l < CRN1998_LANES; ++l) {
-                    y4[st][l] = ys[l][st];
-                    r4[st][l] = ys[(l + 1) % CRN1998_LANES][st];
+                lanes[st] = yv[st];
+                rot[st] = rv[st];
+                for (int l = 0; l < L; ++l) {
+                    yv[st][l] = ys[l][st];
+                    rv[st][l] = ys[(l + 1) % L][st];
                 }
             }
-            crn1998_step4_rl2_table(&p, &k, lanes, 0, DEFAULT_DT_MS, stim, gap, sac, dV4);
-            crn1998_step4_rl2_table(&p, &k, rot, 0, DEFAULT_DT_MS, stim_r, gap_r, sac_r, dVr);
-            for (int l = 0; l < CRN1998_LANES; ++l) {
-                const int r = (l + CRN1998_LANES - 1) % CRN1998_LANES; /* cell l's rotated lane */
+            step(&sc, lanes, 0, stim, gap, sac, dVv);
+            step(&sc, rot, 0, stim_r, gap_r, sac_r, dVr);
+            for (int l = 0; l < L; ++l) {
+                const int r = (l + L - 1) % L; /* cell l's rotated lane */
                 const double dV =
                     crn1998_step_k(&p, &k, ys[l], DEFAULT_DT_MS, stim[l], gap[l], sac[l]);
-                ck_assert(memcmp(&dV4[l], &dVr[r], sizeof dV) == 0);
-                const double e_dV = fabs(dV4[l] - dV) / fmax(fabs(dV), 1.0);
+                ck_assert(memcmp(&dVv[l], &dVr[r], sizeof dV) == 0);
+                const double e_dV = fabs(dVv[l] - dV) / fmax(fabs(dV), 1.0);
                 if (e_dV > worst[CRN1998_N_STATES]) worst[CRN1998_N_STATES] = e_dV;
                 for (int st = 0; st < CRN1998_N_STATES; ++st) {
-                    ck_assert(memcmp(&y4[st][l], &r4[st][r], sizeof(double)) == 0);
+                    ck_assert(memcmp(&yv[st][l], &rv[st][r], sizeof(double)) == 0);
                     /* relative, with a floor for states that pass through 0 */
                     const double floor = st == CRN1998_V ? 1.0 : 1e-6;
                     const double e_s =
-                        fabs(y4[st][l] - ys[l][st]) / fmax(fabs(ys[l][st]), floor);
+                        fabs(yv[st][l] - ys[l][st]) / fmax(fabs(ys[l][st]), floor);
                     if (e_s > worst[st]) worst[st] = e_s;
                 }
             }
@@ -322,12 +341,13 @@ START_TEST(test_simd_step)
     int at = 0;
     for (int st = 0; st <= CRN1998_N_STATES; ++st)
         if (worst[st] > w) { w = worst[st]; at = st; }
-    printf("simd step vs scalar step (%s, one step from 200 states of a beat, 4 lanes): "
+    printf("simd step vs scalar step (%s, one step from 200 states of a beat, %d lanes): "
            "largest relative difference %.2e (%s), V %.2e, dV/dt %.2e\n",
-           _i ? "crn" : "colman_af3", w,
+           crn ? "crn" : "colman_af3", L, w,
            at == CRN1998_N_STATES ? "dV/dt" : crn1998_kv_state_name(p.kv_form, at),
            worst[CRN1998_V], worst[CRN1998_N_STATES]);
-    ck_assert_double_le(w, 1e-12); /* measured: 6.5e-14 (AF3, xr), 5.7e-14 (crn, u) */
+    /* measured, 4 / 8 lanes: 6.5e-14 / 6.8e-14 (AF3, xr), 2.2e-14 (u) / 5.1e-14 (xr) (crn) */
+    ck_assert_double_le(w, 1e-12);
     crn1998_rate_table_free(&k);
 }
 END_TEST
@@ -341,9 +361,8 @@ int main(void)
                         (int)(sizeof rl2_bounds / sizeof rl2_bounds[0]));
     tcase_add_test(tc, test_rate_table);
     tcase_add_test(tc, test_rate_table_biomarkers);
-    tcase_add_loop_test(tc, test_simd_biomarkers, 0,
-                        (int)(sizeof simd_bounds / sizeof simd_bounds[0]));
-    tcase_add_loop_test(tc, test_simd_step, 0, 2);
+    tcase_add_loop_test(tc, test_simd_biomarkers, 0, 2 * N_SIMD_BOUNDS);
+    tcase_add_loop_test(tc, test_simd_step, 0, 4);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);
