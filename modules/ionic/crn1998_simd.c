@@ -79,6 +79,7 @@ static inline void columns4_4(const double *const row[4], int col, vd4 c[4])
 #define vlt(a, b) _mm256_cmp_pd((a), (b), _CMP_LT_OQ)
 #define vge(a, b) _mm256_cmp_pd((a), (b), _CMP_GE_OQ)
 #define vgt(a, b) _mm256_cmp_pd((a), (b), _CMP_GT_OQ)
+#define veq(a, b) _mm256_cmp_pd((a), (b), _CMP_EQ_OQ)
 #define vmask_and _mm256_and_pd
 #define vmask_bits _mm256_movemask_pd
 #define vsel vsel4
@@ -144,6 +145,7 @@ static inline void columns4_8(const double *const row[8], int col, vd8 c[4])
 #define vlt(a, b) _mm512_cmp_pd_mask((a), (b), _CMP_LT_OQ)
 #define vge(a, b) _mm512_cmp_pd_mask((a), (b), _CMP_GE_OQ)
 #define vgt(a, b) _mm512_cmp_pd_mask((a), (b), _CMP_GT_OQ)
+#define veq(a, b) _mm512_cmp_pd_mask((a), (b), _CMP_EQ_OQ)
 #define vmask_and(a, b) ((vm8)((a) & (b)))
 #define vmask_bits(m) ((int)(m))
 #define vsel vsel8
@@ -156,7 +158,24 @@ static inline void columns4_8(const double *const row[8], int col, vd8 c[4])
 
 #endif /* CRN1998_SIMD */
 
-/* Baseline code: it only takes the functions' addresses. */
+/* Baseline code: it takes the functions' addresses, or calls them where
+ * the caller vouches for the CPU. */
+void crn1998_simd_cache_ions(crn1998_simd_consts *c, int lanes, double Nai_mM, double Ki_mM)
+{
+    c->ion_lanes = 0;
+    if (!c->p->clamp_Nai_Ki)
+        return;
+#if CRN1998_SIMD
+    if (lanes == CRN1998_LANES_AVX2)
+        cache_ions_4(c, Nai_mM, Ki_mM);
+    else if (lanes == CRN1998_LANES_AVX512)
+        cache_ions_8(c, Nai_mM, Ki_mM);
+#else
+    (void)lanes, (void)Nai_mM, (void)Ki_mM;
+#endif
+}
+
+
 crn1998_simd_step_fn crn1998_simd_step(int lanes)
 {
 #if CRN1998_SIMD

@@ -101,12 +101,26 @@ typedef struct {
     double decay_fCa[2], decay_u[2]; /**< exp(-h/tau) of fCa (2 ms) and u
                                           (8 ms), h = dt/2 [0] and dt [1],
                                           libm's exp as advance() */
+    /* With Nai and Ki clamped (crn1998_simd_cache_ions): E_Na, E_K and
+     * INaK's 1 + (Km_Nai / Nai)^1.5 at ion_Nai, ion_Ki, as the step of
+     * ion_lanes lanes computes them; a group whose lanes all hold these
+     * Nai and Ki takes them from here (the same bits). */
+    int ion_lanes;             /**< 0: nothing cached */
+    double ion_Nai, ion_Ki, ion_E_Na, ion_E_K, ion_NaK_Nai;
 } crn1998_simd_consts;
 
 /** Fill c for a step of dt_ms with p and k (kept by pointer: they must
- *  outlive c, and c be prepared again after any change of them). */
+ *  outlive c, and c be prepared again after any change of them); nothing
+ *  cached. */
 void crn1998_simd_prepare(crn1998_simd_consts *c, const crn1998_params *p,
                           const crn1998_consts *k, double dt_ms);
+
+/** With c->p's Nai and Ki clamped, compute the terms that depend on them
+ *  (E_Na, E_K, INaK's) once for Nai_mM, Ki_mM (the values most cells
+ *  share, e.g. those of the population's first cell) with the step of
+ *  `lanes` lanes (crn1998_simd_supported must hold), for c's steps of that
+ *  width; otherwise (or lanes not 4 or 8) nothing is cached. */
+void crn1998_simd_cache_ions(crn1998_simd_consts *c, int lanes, double Nai_mM, double Ki_mM);
 
 /**
  * crn1998_step_k on 4 (crn1998_step4_rl2_table) or 8

@@ -7,7 +7,7 @@
  *   K(name)         name with the width's suffix (functions of the body)
  *   K_STEP          the public step's name
  *   vset(x), vload(p), vstore(p, v), vexp, vlog, vsqrt, vfma(a, b, c),
- *   vmin, vmax, vlt(a, b), vge, vgt (masks), vmask_and(a, b),
+ *   vmin, vmax, vlt(a, b), vge, vgt, veq (masks), vmask_and(a, b),
  *   vmask_bits(m) (bit l: lane l), vsel(m, a, b) (where m: b, else a),
  *   vkeep(m, x) (where m: x, else +0), vnodes(x, node) (truncate x >= 0 to
  *   int into node[KL], return it as doubles), columns4(row, col, c) (c[q]
@@ -129,6 +129,21 @@ static inline void K(ion_terms_at)(const crn1998_params *p, const crn1998_consts
     e->E_K = k->RTF_mV * vlog(p->Ko / Ki);
     const vd r_Na = p->Km_Nai_NaK / Nai;
     e->NaK_Nai = 1.0 + r_Na * vsqrt(r_Na);
+}
+
+/* crn1998_simd_cache_ions for this width: the terms in every lane, lane 0
+ * kept (lanes are independent, so any lane holding these Nai and Ki gets
+ * these bits). */
+static void K(cache_ions)(crn1998_simd_consts *c, double Nai_mM, double Ki_mM)
+{
+    K(ion_terms) e;
+    K(ion_terms_at)(c->p, c->k, vset(Nai_mM), vset(Ki_mM), &e);
+    c->ion_Nai = Nai_mM;
+    c->ion_Ki = Ki_mM;
+    c->ion_E_Na = e.E_Na[0];
+    c->ion_E_K = e.E_K[0];
+    c->ion_NaK_Nai = e.NaK_Nai[0];
+    c->ion_lanes = KL;
 }
 
 /* Stage: h_ms, its table decay column, and which decays of fCa and u
@@ -336,11 +351,20 @@ void K_STEP(const crn1998_simd_consts *c, double *const y[CRN1998_N_STATES], siz
     const K(stage) half = {h_half, CRN1998_TABLE_DECAY_HALF, 0};
     const K(stage) full = {dt_ms, CRN1998_TABLE_DECAY_FULL, 1};
     /* Clamped Nai and Ki: the half step keeps them (advance copies them),
-     * so both stages share one set of their terms. */
+     * so both stages share one set of their terms, which are c's when
+     * every lane holds the cached Nai and Ki. */
     K(ion_terms) ion;
     const K(ion_terms) *clamped = NULL;
     if (p->clamp_Nai_Ki) {
-        K(ion_terms_at)(p, k, y0[CRN1998_NAI], y0[CRN1998_KI], &ion);
+        const vm same = vmask_and(veq(y0[CRN1998_NAI], vset(c->ion_Nai)),
+                                  veq(y0[CRN1998_KI], vset(c->ion_Ki)));
+        if (c->ion_lanes == KL && vmask_bits(same) == (1 << KL) - 1) {
+            ion.E_Na = vset(c->ion_E_Na);
+            ion.E_K = vset(c->ion_E_K);
+            ion.NaK_Nai = vset(c->ion_NaK_Nai);
+        } else {
+            K(ion_terms_at)(p, k, y0[CRN1998_NAI], y0[CRN1998_KI], &ion);
+        }
         clamped = &ion;
     }
 
@@ -374,6 +398,7 @@ void K_STEP(const crn1998_simd_consts *c, double *const y[CRN1998_N_STATES], siz
 #undef vlt
 #undef vge
 #undef vgt
+#undef veq
 #undef vmask_and
 #undef vmask_bits
 #undef vsel

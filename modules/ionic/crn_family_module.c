@@ -55,6 +55,8 @@ typedef struct {
                                      allows it, the population has at least
                                      that many cells and the CPU runs it) */
     crn1998_simd_step_fn simd_step;
+    int identity;               /**< cells[k] == k for every k: a whole
+                                     group's fields are the vectors at k */
     crn1998_simd_consts simd_consts; /**< prepared by each step */
 } crn_family_instance;
 
@@ -163,6 +165,9 @@ int crn_family_create(const cardem_module_ctx *ctx, const crn_family_setup *setu
         goto fail_nomem;
     if (in->n)
         memcpy(in->cells, ctx->cells, in->n * sizeof *in->cells);
+    in->identity = 1;
+    for (size_t k = 0; k < in->n && in->identity; ++k)
+        in->identity = in->cells[k] == k;
     /* auto: the widest step the CPU runs; an explicit width it cannot run
      * is refused rather than replaced, so that an A/B comparison measures
      * what it names. Fewer cells than lanes would step padding for most of
@@ -299,7 +304,9 @@ static void troponin_exchange(const crn_family_instance *in, double *Cai_mM, siz
  * group, goes through a lane buffer whose other lanes hold copies of a
  * cell of this range, and only this range's cells are written back. Lanes
  * are independent (crn1998_simd.h), so every cell gets the same bits on
- * any split. */
+ * any split. Where population cell k is field cell k (in->identity), a
+ * whole group reads its currents and writes dV/dt in place too: the same
+ * inputs, so the same bits, without the per-lane copies. */
 static void crn_family_step_range_simd(crn_family_instance *in, size_t begin, size_t end)
 {
     const double dt_ms = in->step_dt_ms;
@@ -309,6 +316,22 @@ static void crn_family_step_range_simd(crn_family_instance *in, size_t begin, si
         const size_t lo = g < begin ? begin : g;
         const size_t hi = g + L < end ? g + L : end;
         const int whole = lo == g && hi == g + L;
+        const int prefetch = g + CRN1998_PREFETCH_CELLS < in->n;
+        if (whole && in->identity) {
+            static const double zero[CRN1998_LANES_MAX];
+            if (prefetch)
+                for (int s = 0; s < CRN1998_N_STATES; ++s)
+                    __builtin_prefetch(in->y[s] + g + CRN1998_PREFETCH_CELLS, 1);
+            in->simd_step(&in->simd_consts, in->y, g, I_stim + g, I_gap ? I_gap + g : zero,
+                          I_sac ? I_sac + g : zero, in->dVdt + g);
+            for (size_t k = g; k < hi; ++k) {
+                if (in->J_trpn)
+                    troponin_exchange(in, &in->y[CRN1998_CAI][k], k, dt_ms);
+                in->Vm_mV[k] = in->y[CRN1998_V][k];
+                in->Cai_mM[k] = in->y[CRN1998_CAI][k];
+            }
+            continue;
+        }
         double buf[CRN1998_N_STATES][CRN1998_LANES_MAX], *lanes[CRN1998_N_STATES];
         double stim[CRN1998_LANES_MAX], gap[CRN1998_LANES_MAX], sac[CRN1998_LANES_MAX];
         double dVdt[CRN1998_LANES_MAX];
@@ -323,7 +346,6 @@ static void crn_family_step_range_simd(crn_family_instance *in, size_t begin, si
                 for (int s = 0; s < CRN1998_N_STATES; ++s)
                     buf[s][l] = in->y[s][k];
         }
-        const int prefetch = g + CRN1998_PREFETCH_CELLS < in->n;
         for (int s = 0; s < CRN1998_N_STATES; ++s) {
             lanes[s] = whole ? in->y[s] : buf[s];
             /* 21 streams are more than the hardware prefetcher follows:
@@ -389,8 +411,11 @@ int crn_family_step(void *inst, double t_ms, double dt_ms)
                                "dt the instance was created with",
                                dt_ms, in->dt_max_ms);
     in->step_dt_ms = dt_ms;
-    if (in->lanes)
+    if (in->lanes) {
         crn1998_simd_prepare(&in->simd_consts, &in->p, &in->k, dt_ms);
+        crn1998_simd_cache_ions(&in->simd_consts, in->lanes, in->y[CRN1998_NAI][0],
+                                in->y[CRN1998_KI][0]);
+    }
     int rc = in->host->parallel_for(in->hctx, in->n, crn_family_step_range, in);
     if (rc != CARDEM_OK)
         return rc;

@@ -258,8 +258,10 @@ END_TEST
 /* One vector step against crn1998_step_k lane by lane, along a beat of
  * the AF3 and the CRN cell (the kernel options of each below), for 4 and
  * 8 lanes: lanes in the table, below and above it (the direct formulas),
- * with different stimulus, gap and SAC currents; and the same cells in
- * rotated lanes give the same bits (no lane sees another). */
+ * with different stimulus, gap and SAC currents; the same cells in
+ * rotated lanes give the same bits (no lane sees another); and with the
+ * Nai/Ki terms cached (crn1998_simd_cache_ions, the modules' way; AF3
+ * clamps them, every lane holds y's) the same bits as without. */
 START_TEST(test_simd_step)
 {
     const int L = simd_lanes_of(_i, 2);
@@ -286,6 +288,7 @@ START_TEST(test_simd_step)
     crn1998_simd_consts sc;
     crn1998_simd_prepare(&sc, &p, &k, DEFAULT_DT_MS);
     const crn1998_simd_step_fn step = crn1998_simd_step(L);
+    crn1998_simd_consts cached = sc;
     ck_assert(step != NULL);
     /* lane 0: y's V; 3 and 7: y's V plus this; the others: this V */
     const double V_lane[CRN1998_LANES_MAX] = {0.0, -130.0, 95.0, 0.0137, -101.0, 81.0, -40.0, -0.02};
@@ -318,6 +321,21 @@ START_TEST(test_simd_step)
             }
             step(&sc, lanes, 0, stim, gap, sac, dVv);
             step(&sc, rot, 0, stim_r, gap_r, sac_r, dVr);
+            if (p.clamp_Nai_Ki) {
+                double yc[CRN1998_N_STATES][CRN1998_LANES_MAX], dVc[CRN1998_LANES_MAX];
+                double *lc[CRN1998_N_STATES];
+                for (int st = 0; st < CRN1998_N_STATES; ++st) {
+                    lc[st] = yc[st];
+                    for (int l = 0; l < L; ++l)
+                        yc[st][l] = ys[l][st];
+                }
+                crn1998_simd_cache_ions(&cached, L, y[CRN1998_NAI], y[CRN1998_KI]);
+                ck_assert_int_eq(cached.ion_lanes, L);
+                step(&cached, lc, 0, stim, gap, sac, dVc);
+                ck_assert(memcmp(dVc, dVv, (size_t)L * sizeof(double)) == 0);
+                for (int st = 0; st < CRN1998_N_STATES; ++st)
+                    ck_assert(memcmp(yc[st], yv[st], (size_t)L * sizeof(double)) == 0);
+            }
             for (int l = 0; l < L; ++l) {
                 const int r = (l + L - 1) % L; /* cell l's rotated lane */
                 const double dV =
