@@ -180,9 +180,9 @@ int crn_family_create(const cardem_module_ctx *ctx, const crn_family_setup *setu
     if (setup->simd >= CRN_SIMD_AVX2 && !crn1998_simd_supported(want)) {
         crn_family_destroy(in);
         return host->error(ctx->hctx, CARDEM_EINVAL,
-                           "%s: simd: %s, but this CPU lacks %s (or the build has no "
+                           "simd: %s, but this CPU lacks %s (or the build has no "
                            "vector step); use simd: auto or off",
-                           name, setup->simd == CRN_SIMD_AVX2 ? "avx2" : "avx512",
+                           setup->simd == CRN_SIMD_AVX2 ? "avx2" : "avx512",
                            setup->simd == CRN_SIMD_AVX2 ? "AVX2 or FMA"
                                                         : "AVX-512F, AVX-512DQ, AVX2 or FMA");
     }

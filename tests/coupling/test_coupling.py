@@ -170,7 +170,7 @@ output: {file: unused.h5, snapshot_every_ms: 1, snapshot_fields: [Vm], snapshot_
     for simd, th in (("off", "1"), ("auto", "1"), ("auto", "2"), ("avx2", "1"), ("avx2", "2"),
                      ("avx512", "1"), ("avx512", "2")):
         if simd in has and not has[simd]:
-            _, r = run(text, "--set", "stages.ionic.simd=" + simd, expect=1)
+            _, r = run(text, "--set", "stages.ionic.simd=" + simd, expect=2)
             msg = r.stderr.strip()
             print(f"threads_simd: simd {simd} on a CPU without it, refused: {msg}")
             assert "simd: " + simd in msg and "lacks" in msg, msg
