@@ -30,13 +30,11 @@
  * each formula is at its scalar twin.
  */
 
-/* What a table node gives at the lanes' V: x_inf and the Rush-Larsen decay
- * for this stage of the table's gates, and the current factors. */
-typedef struct {
-    vd inf[CRN1998_TABLE_GATES];
-    vd decay[CRN1998_TABLE_GATES];
-    vd factor[CRN1998_TABLE_FACTORS];
-} K(table);
+/* Gate index (crn1998_eval_out.inf order) of the table's gate g: the
+ * table holds m..f (contiguous) and then w (crn1998_table_gates; a wrong
+ * map would fail every comparison with the scalar step). */
+_Static_assert(CRN1998_TABLE_GATES == CRN1998_F - CRN1998_M + 2, "table gates m..f, w");
+#define TABLE_GATE(g) ((g) < CRN1998_TABLE_GATES - 1 ? GATE(CRN1998_M) + (g) : GATE(CRN1998_W))
 
 /* a + (b - a) w of columns col..col+3 (table_gates_at's interpolation). */
 static inline void K(interp4)(const double *const a[KL], const double *const b[KL], int col,
@@ -52,9 +50,12 @@ static inline void K(interp4)(const double *const a[KL], const double *const b[K
 /* crn1998_model.c table_gates_at for KL lanes: linear interpolation
  * where V is inside the table, the direct formulas (crn1998_table_direct)
  * in the other lanes alone. decay_col is CRN1998_TABLE_DECAY_HALF or
- * _FULL, the column of a stage of h_ms. */
+ * _FULL, the column of a stage of h_ms. x_inf and the Rush-Larsen decay
+ * of the table's gates go straight to their places among the 15 gates
+ * (inf, decay), the current factors to factor. */
 static void K(table_at)(const crn1998_params *p, const crn1998_consts *k, vd V, double h_ms,
-                        int decay_col, K(table) *t)
+                        int decay_col, vd *inf_out, vd *decay_out,
+                        vd factor_out[CRN1998_TABLE_FACTORS])
 {
     const vd x = (V - CRN1998_TAU_SCAN_LO_MV) * (1.0 / CRN1998_TABLE_STEP_MV);
     const vm inside =
@@ -68,14 +69,19 @@ static void K(table_at)(const crn1998_params *p, const crn1998_consts *k, vd V, 
         b[l] = a[l] + CRN1998_TABLE_NODE;
     }
     for (int g = 0; g < CRN1998_TABLE_GATES; g += 4) {
-        K(interp4)(a, b, CRN1998_TABLE_INF + g, w, &t->inf[g]);
-        K(interp4)(a, b, decay_col + g, w, &t->decay[g]);
+        vd q[4];
+        K(interp4)(a, b, CRN1998_TABLE_INF + g, w, q);
+        for (int i = 0; i < 4; ++i)
+            inf_out[TABLE_GATE(g + i)] = q[i];
+        K(interp4)(a, b, decay_col + g, w, q);
+        for (int i = 0; i < 4; ++i)
+            decay_out[TABLE_GATE(g + i)] = q[i];
     }
     /* Factors 0-3, then 1-4 (a block must not read past a node). */
     vd f[4];
-    K(interp4)(a, b, CRN1998_TABLE_FACTOR, w, t->factor);
+    K(interp4)(a, b, CRN1998_TABLE_FACTOR, w, factor_out);
     K(interp4)(a, b, CRN1998_TABLE_FACTOR + 1, w, f);
-    t->factor[4] = f[3];
+    factor_out[4] = f[3];
     const int in_lanes = vmask_bits(inside);
     if (in_lanes == (1 << KL) - 1)
         return;
@@ -86,11 +92,11 @@ static void K(table_at)(const crn1998_params *p, const crn1998_consts *k, vd V, 
         double factor[CRN1998_TABLE_FACTORS];
         crn1998_table_direct(p, k, V[l], h_ms, inf, decay, factor);
         for (int g = 0; g < CRN1998_TABLE_GATES; ++g) {
-            t->inf[g][l] = inf[g];
-            t->decay[g][l] = decay[g];
+            inf_out[TABLE_GATE(g)][l] = inf[g];
+            decay_out[TABLE_GATE(g)][l] = decay[g];
         }
         for (int q = 0; q < CRN1998_TABLE_FACTORS; ++q)
-            t->factor[q][l] = factor[q];
+            factor_out[q][l] = factor[q];
     }
 }
 
@@ -180,14 +186,10 @@ static void K(eval)(const crn1998_simd_consts *c, const vd *y, vd I_stim_pA, vd 
     const vd E_Na = ion->E_Na, E_K = ion->E_K;
     const vd E_Ca = k->half_RTF_mV * vlog(p->Cao / Cai); /* eq. 28 */
 
-    K(table) t;
-    K(table_at)(p, k, V, st->h_ms, st->decay_col, &t);
-    for (int g = 0; g < CRN1998_TABLE_GATES; ++g) {
-        out->inf[GATE(crn1998_table_gates[g])] = t.inf[g];
-        out->decay[GATE(crn1998_table_gates[g])] = t.decay[g];
-    }
-    const vd d_K1 = t.factor[0], d_Kr = t.factor[1], e_mFV = t.factor[2];
-    const vd d_NaK = t.factor[3], e_gFV = t.factor[4];
+    vd factor[CRN1998_TABLE_FACTORS];
+    K(table_at)(p, k, V, st->h_ms, st->decay_col, out->inf, out->decay, factor);
+    const vd d_K1 = factor[0], d_Kr = factor[1], e_mFV = factor[2];
+    const vd d_NaK = factor[3], e_gFV = factor[4];
 
     const vd I_Na = p->g_Na * m * m * m * h * j * (V - E_Na); /* eq. 29 */
     const vd I_K1 = p->ik1_form == CRN1998_IK1_MALECKAR2009
@@ -405,3 +407,4 @@ void K_STEP(const crn1998_simd_consts *c, double *const y[CRN1998_N_STATES], siz
 #undef vkeep
 #undef vnodes
 #undef columns4
+#undef TABLE_GATE
