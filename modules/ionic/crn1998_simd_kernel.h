@@ -26,8 +26,9 @@
  * ones folded by the compiler); a / (1 + b / c) as a c / (c + b) and
  * sums of fractions over one shared reciprocal; E_Na, E_K and INaK's
  * Nai term once per step when Nai and Ki are clamped (the second stage's
- * Nai and Ki are the first's, so that is bit-identical). The source of
- * each formula is at its scalar twin.
+ * Nai and Ki are the first's, so that is bit-identical), or taken from
+ * crn1998_simd_cache_ions for the Nai and Ki it was given (the same
+ * bits). The source of each formula is at its scalar twin.
  */
 
 /* Gate index (crn1998_eval_out.inf order) of the table's gate g: the
