@@ -962,6 +962,8 @@ void crn1998_simd_prepare(crn1998_simd_consts *c, const crn1998_params *p,
     c->inv_ViF = 1.0 / k->ViF;
     c->NaK_scale = p->I_NaK_max * p->Ko / k->Ko_plus_Km_NaK;
     c->NaCa_scale = p->I_NaCa_max / k->NaCa_den;
+    /* x_u - x_v of eqs. 66-67 with the kernel's literals (crn1998_simd_kernel.h) */
+    c->exp_release_shift = exp((6.835e-14 - 3.4175e-13) * (-1.0 / 13.67e-16));
     c->ion_lanes = 0; /* crn1998_simd_cache_ions */
     c->ion_Nai = c->ion_Ki = NAN;
     /* advance()'s exp(-h / tau), tau_fCa 2 ms and tau_u 8 ms (eqs. 56, 66) */

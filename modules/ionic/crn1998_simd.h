@@ -101,6 +101,9 @@ typedef struct {
     double decay_fCa[2], decay_u[2]; /**< exp(-h/tau) of fCa (2 ms) and u
                                           (8 ms), h = dt/2 [0] and dt [1],
                                           libm's exp as advance() */
+    double exp_release_shift;  /**< exp(x_u - x_v) = e^200, the ratio of
+                                    the two exponentials of u_inf and
+                                    v_inf (eqs. 66-67) */
     /* With Nai and Ki clamped (crn1998_simd_cache_ions): E_Na, E_K and
      * INaK's 1 + (Km_Nai / Nai)^1.5 at ion_Nai, ion_Ki, as the step of
      * ion_lanes lanes computes them; a group whose lanes all hold these

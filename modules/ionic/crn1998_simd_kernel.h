@@ -101,15 +101,44 @@ static void K(table_at)(const crn1998_params *p, const crn1998_consts *k, vd V, 
     }
 }
 
-/* 1 / (1 + exp(x)) as crn1998_model.c inv_one_plus_exp: 0 above
- * ln(DBL_MAX), 1 below -40; exp's argument is clamped to that range so
- * that libmvec never takes its scalar overflow path (max and min return
- * their second operand for a NaN, so NaN stays NaN, as in the scalar). */
-static inline vd K(inv_one_plus_exp)(vd x)
+/* u_inf and v_inf of the SR release (eqs. 66-67): 1 / (1 + exp(x_u)) and
+ * 1 - 1 / (1 + exp(x_v)), x_u = -(Fn - 3.4175e-13) / 13.67e-16 and x_v =
+ * -(Fn - 6.835e-14) / 13.67e-16, each as crn1998_model.c inv_one_plus_exp
+ * takes it (0 above ln(DBL_MAX), 1 below -40), over one exp: x_u = x_v +
+ * 200 (the constants' difference), so exp(x_u) = exp(x_v) e^200
+ * (c->exp_release_shift). exp(x_v) is taken on [-240, ln(DBL_MAX)], which
+ * covers both; above x_v = 509.8 the product is +inf and 1 / (1 + inf) =
+ * 0, what the clamp gives anyway. The clamp keeps libmvec off its scalar
+ * overflow path (max and min return their second operand for a NaN, so
+ * NaN stays NaN, as in the scalar). */
+static inline void K(release_gates)(const crn1998_simd_consts *c, vd Fn, vd *u_inf, vd *v_inf)
 {
-    const vd big = vset(0x1.62e42fefa39efp+9);
-    const vd r = 1.0 / (1.0 + vexp(vmin(big, vmax(vset(-40.0), x))));
-    return vsel(vlt(x, vset(-40.0)), vsel(vgt(x, big), r, vset(0.0)), vset(1.0));
+    const vd big = vset(0x1.62e42fefa39efp+9), lo = vset(-40.0);
+    const vd x_u = (Fn - 3.4175e-13) * (-1.0 / 13.67e-16);
+    const vd x_v = (Fn - 6.835e-14) * (-1.0 / 13.67e-16);
+    const vd e_v = vexp(vmin(big, vmax(vset(-240.0), x_v)));
+    const vd r_u = 1.0 / (1.0 + e_v * c->exp_release_shift), r_v = 1.0 / (1.0 + e_v);
+    *u_inf = vsel(vlt(x_u, lo), vsel(vgt(x_u, big), r_u, vset(0.0)), vset(1.0));
+    *v_inf = 1.0 - vsel(vlt(x_v, lo), vsel(vgt(x_v, big), r_v, vset(0.0)), vset(1.0));
+}
+
+/* exp(x) for |x| <= EXP_SMALL_MAX: its Taylor polynomial of degree 9 by
+ * Horner with FMA; the remainder, below |x|^10 / 10! = 2.9e-21 there, is
+ * far under an ulp, so the result is exp(x) to rounding (a few ulp, as
+ * libmvec's 4). */
+#define EXP_SMALL_MAX 0.04
+static inline vd K(exp_small)(vd x)
+{
+    vd e = vset(1.0 / 362880.0);
+    e = vfma(e, x, vset(1.0 / 40320.0));
+    e = vfma(e, x, vset(1.0 / 5040.0));
+    e = vfma(e, x, vset(1.0 / 720.0));
+    e = vfma(e, x, vset(1.0 / 120.0));
+    e = vfma(e, x, vset(1.0 / 24.0));
+    e = vfma(e, x, vset(1.0 / 6.0));
+    e = vfma(e, x, vset(0.5));
+    e = vfma(e, x, vset(1.0));
+    return vfma(e, x, vset(1.0));
 }
 
 /* One evaluation (crn1998_eval_k with the table) for a stage of h_ms: the
@@ -231,12 +260,17 @@ static void K(eval)(const crn1998_simd_consts *c, const vd *y, vd I_stim_pA, vd 
     /* SR release, eqs. 64-68. */
     const vd I_rel = p->K_rel * u * u * v * w * (Ca_rel - Cai);
     const vd Fn = k->Fn_rel * I_rel - k->Fn_F * (0.5 * I_CaL - 0.2 * I_NaCa) * p->Cm_pF;
-    const vd u_inf = K(inv_one_plus_exp)((Fn - 3.4175e-13) * (-1.0 / 13.67e-16));
+    vd u_inf, v_inf;
+    K(release_gates)(c, Fn, &u_inf, &v_inf);
     out->inf[GATE(CRN1998_U)] = u_inf;
     out->decay[GATE(CRN1998_U)] = vset(c->decay_u[st->which]);
-    out->inf[GATE(CRN1998_VREL)] =
-        1.0 - K(inv_one_plus_exp)((Fn - 6.835e-14) * (-1.0 / 13.67e-16));
-    out->decay[GATE(CRN1998_VREL)] = vexp(-st->h_ms / (1.91 + 2.09 * u_inf));
+    out->inf[GATE(CRN1998_VREL)] = v_inf;
+    /* tau_v = 1.91 + 2.09 u_inf >= 1.91 ms (u_inf in [0, 1]), so the
+     * exponent is in [-h / 1.91, 0]: the polynomial for every h up to
+     * 0.076 ms (rl2 refuses dt above 0.07 ms for these cells) */
+    const vd x_v = -st->h_ms / (1.91 + 2.09 * u_inf);
+    out->decay[GATE(CRN1998_VREL)] =
+        st->h_ms <= EXP_SMALL_MAX * 1.91 ? K(exp_small)(x_v) : vexp(x_v);
     /* Eqs. 69-72. */
     const vd I_tr = (Ca_up - Ca_rel) * c->inv_tau_tr;
     const vd I_up = p->I_up_max * Cai / (Cai + p->K_up);
@@ -409,3 +443,4 @@ void K_STEP(const crn1998_simd_consts *c, double *const y[CRN1998_N_STATES], siz
 #undef vnodes
 #undef columns4
 #undef TABLE_GATE
+#undef EXP_SMALL_MAX
