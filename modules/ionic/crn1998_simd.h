@@ -12,9 +12,10 @@
  * a lane outside the table takes the direct formulas alone), so a cell's
  * bits do not depend on which cells share its vector. They differ from
  * crn1998_step_k's by FMA contraction, libmvec's exp/log (at most 4 ulp),
- * divisions by constants done as multiplications by their reciprocals and
- * a few fractions rewritten with one division instead of two; the measured
- * difference is in docs/performance.md ("SIMD across cells").
+ * divisions by constants done as multiplications by their reciprocals, a
+ * few fractions rewritten with one division instead of two, one exp for
+ * u_inf and v_inf and a polynomial for v's decay; the measured difference
+ * is in docs/performance.md ("SIMD across cells").
  */
 #ifndef CARDEM_CRN1998_SIMD_H
 #define CARDEM_CRN1998_SIMD_H

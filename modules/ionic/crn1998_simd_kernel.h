@@ -24,7 +24,9 @@
  * libmvec's exp and log in place of libm's; divisions by constants as
  * multiplications by their reciprocals (crn1998_simd_consts, or literal
  * ones folded by the compiler); a / (1 + b / c) as a c / (c + b) and
- * sums of fractions over one shared reciprocal; E_Na, E_K and INaK's
+ * sums of fractions over one shared reciprocal; one exp for u_inf and
+ * v_inf (K(release_gates)) and a polynomial for v's decay
+ * (K(exp_small)); E_Na, E_K and INaK's
  * Nai term once per step when Nai and Ki are clamped (the second stage's
  * Nai and Ki are the first's, so that is bit-identical), or taken from
  * crn1998_simd_cache_ions for the Nai and Ki it was given (the same

@@ -203,14 +203,14 @@ typedef struct {
 } simd_bound;
 
 static const simd_bound simd_bounds[] = {
-    /* measured, 4 and 8 lanes alike: APD90 -1.1e-11 ms, V_max +3.9e-14 mV, dV/dt max
+    /* measured, 4 and 8 lanes alike: APD90 -1.0e-11 ms, V_max +3.9e-14 mV, dV/dt max
      * +2.8e-13 mV/ms, peak Cai -1.3e-13 relative */
     {"crn", 1e-9, 1e-11, 1e-10, 1e-11},
-    /* measured: -4.8e-12, +2.1e-14, +6.3e-13, -1.1e-13 */
+    /* measured: -5.2e-12, +2.1e-14, +6.3e-13, -9.7e-14 */
     {"colman", 1e-9, 1e-11, 1e-10, 1e-11},
-    /* measured: -7.3e-13, -5.0e-14, +5.3e-12, -1.7e-13 */
+    /* measured: -1.1e-12, -2.8e-14, +4.8e-12, -1.7e-13 */
     {"colman_af3", 1e-9, 1e-11, 1e-10, 1e-11},
-    /* measured (colman2013 with `ik1: maleckar2009`, g_K1 0.062): -1.2e-11, -9.2e-14, +2.6e-12, -9.4e-14 */
+    /* measured (colman2013 with `ik1: maleckar2009`, g_K1 0.062): -1.2e-11, -6.4e-14, -1.1e-13, -8.8e-14 */
     {"colman_ik1m", 1e-9, 1e-11, 1e-10, 1e-11},
 };
 #define N_SIMD_BOUNDS ((int)(sizeof simd_bounds / sizeof simd_bounds[0]))
