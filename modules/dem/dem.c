@@ -394,7 +394,7 @@ static void dem_destroy(void *inst)
     if (m->imp) {
         const dem_implicit_stats *st = dem_implicit_get_stats(m->imp);
         if (st->steps > 0)
-            m->host->log(m->hctx, CARDEM_LOG_INFO,
+            m->host->log(m->hctx, CARDEM_LOG_DEBUG, /* shown by --verbose, also with --quiet */
                          "implicit: %ld steps, %ld Newton corrections (%.2f per step, at most %d), %ld "
                          "factorizations (%.3g entries), %ld PCG iterations; wall s: assemble %.3g, factor %.3g, "
                          "solve %.3g, residual %.3g",
