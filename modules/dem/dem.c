@@ -772,7 +772,7 @@ static int equilibrate(dem_inst *m)
         if (m->imp) {
             long got = dem_implicit_step(m->imp, m->s, m->h, steps, &m->par);
             if (got < 0)
-                return m->host->error(m->hctx, (int)-got, "equilibration, implicit step %ld: %s", steps,
+                return m->host->error(m->hctx, (int)got, "equilibration, implicit step %ld: %s", steps,
                                       dem_implicit_why(m->imp));
         } else {
             dem_step(m->s, m->h, &m->par);
@@ -894,7 +894,7 @@ static int dem_step_op(void *inst, double t_ms, double dt_ms)
         long index = end_index / m->every - 1; /* mechanics steps since t = 0 */
         long got = dem_implicit_step(m->imp, m->s, m->h, index, &m->par);
         if (got < 0)
-            return m->host->error(m->hctx, (int)-got,
+            return m->host->error(m->hctx, (int)got,
                                   "implicit mechanics, step from %g to %g ms: %s; lower every_steps (a smaller "
                                   "step) or raise newton_max_iter",
                                   t_end - m->h, t_end, dem_implicit_why(m->imp));

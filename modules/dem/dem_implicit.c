@@ -989,7 +989,7 @@ long dem_implicit_step(dem_implicit *I, dem_system *s, double h, long index, con
 {
     if (!(h > 0.0) || s->n_bodies != I->nb || s->n_bonds != I->nbonds) {
         say(I->why, sizeof I->why, "bad step %g ms or a system changed since the integrator was made", h);
-        return -CARDEM_EINVAL;
+        return CARDEM_EINVAL;
     }
     if (!I->acc_valid)
         dem_implicit_reset(I, s);
@@ -1000,7 +1000,7 @@ long dem_implicit_step(dem_implicit *I, dem_system *s, double h, long index, con
         (I->factor_index < 0 || index % I->o.refactor_every == 0 || I->factor_h != h)) {
         int rc = factorize(I, s, h, index, par);
         if (rc)
-            return -rc;
+            return rc;
     }
     long broke_total = 0;
     for (int attempt = 0;; attempt++) {
@@ -1021,7 +1021,7 @@ long dem_implicit_step(dem_implicit *I, dem_system *s, double h, long index, con
             run(par, I->nb, loop_restore, &C);
             run(par, I->nb, loop_place_start, &C);
             memcpy(s->us, I->us0, I->nbonds * sizeof(double));
-            return -rc;
+            return rc; /* CARDEM_* statuses are negative */
         }
         if (!I->breakable)
             break;
@@ -1035,7 +1035,7 @@ long dem_implicit_step(dem_implicit *I, dem_system *s, double h, long index, con
         I->st.rebreaks++;
         if (attempt > 100) {
             say(I->why, sizeof I->why, "step %ld: bonds kept breaking after 100 solves", index);
-            return -CARDEM_ENUMERIC;
+            return CARDEM_ENUMERIC;
         }
     }
     /* accept: a_{n+1} */

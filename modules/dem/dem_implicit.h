@@ -106,10 +106,10 @@ double *dem_implicit_acc(dem_implicit *I, int component);
 void dem_implicit_set_acc_valid(dem_implicit *I);
 
 /** One step of h (ms) with step index `index` (refactor schedule).
- *  Returns the number of bonds that broke (>= 0), or a negative status:
- *  -CARDEM_ENUMERIC when Newton or PCG did not converge (see stats and
- *  dem_implicit_why), -CARDEM_ENOMEM. On failure the system is left at
- *  the start of the step. */
+ *  Returns the number of bonds that broke (>= 0), or a CARDEM_* status
+ *  (negative): CARDEM_ENUMERIC when Newton or PCG did not converge (see
+ *  stats and dem_implicit_why), CARDEM_ENOMEM, CARDEM_EINVAL. On failure
+ *  the system is left at the start of the step. */
 long dem_implicit_step(dem_implicit *I, dem_system *s, double h, long index, const dem_par *par);
 
 const dem_implicit_stats *dem_implicit_get_stats(const dem_implicit *I);

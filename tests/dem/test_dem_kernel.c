@@ -1211,7 +1211,7 @@ START_TEST(implicit_newton_failure)
     ck_assert_int_eq(dem_implicit_create(s, &o, &I, why, sizeof why), 0);
     double x0 = s->x[5], vy0 = s->vy[5], p0 = s->px[40];
     long rc = dem_implicit_step(I, s, 50.0 * dem_critical_step(s).dt, 3, NULL);
-    ck_assert_int_eq(rc, -CARDEM_ENUMERIC);
+    ck_assert_int_eq(rc, CARDEM_ENUMERIC); /* statuses are negative */
     ck_assert_msg(strstr(dem_implicit_why(I), "step 3: Newton did not converge in 1 corrections"), "%s",
                   dem_implicit_why(I));
     ck_assert(s->x[5] == x0 && s->vy[5] == vy0 && s->px[40] == p0);

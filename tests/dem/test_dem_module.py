@@ -32,7 +32,8 @@ implicit:  scheme implicit (every_steps 5, 0.1 ms, 100 x the explicit
            critical step; and 0.02 ms) against the explicit real-mass run on
            the shorten scene: positions within 3 % (1 %) of the largest
            displacement during the ramp, 0.1 % once settled; substeps
-           > 1 refused in one line; 1 and 2 threads bit-identical for solvers
+           > 1 refused in one line; a Newton failure stops the run (exit 1)
+           naming the step; 1 and 2 threads bit-identical for solvers
            cholmod and pcg on a 40 x 30 tissue; a restore on a refactor
            step repeats the uninterrupted run bit for bit.
 electrics: with strain_source cell the DEM's motion does not reach the
@@ -208,6 +209,10 @@ elif case == "implicit":
     # scheme is checked on closed forms in test_dem_kernel.
     assert disp > 1.0 and e5 < 0.03 * disp and e1 < 0.01 * disp and e1 < e5, "implicit near the explicit reference"
     assert e5s < 1e-3 * disp, "the settled state agrees"
+    # a step whose Newton iteration does not converge stops the run, naming the step
+    _, r = run(im_text.replace("scheme: implicit,", "scheme: implicit, newton_max_iter: 1, newton_tol_um: 1e-14,"),
+               expect=1, tag="_newton")
+    assert "implicit mechanics, step from" in r.stderr and "Newton did not converge in 1 corrections" in r.stderr, r.stderr
     _, r = run(im_text.replace("substeps: 1,", "substeps: 2,"), expect=2, tag="_bad")
     assert "scheme implicit takes one step per mechanics step (substeps 2 given)" in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
