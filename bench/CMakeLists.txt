@@ -19,3 +19,11 @@ target_compile_definitions(membw PRIVATE _GNU_SOURCE)
 target_compile_definitions(mathbench PRIVATE _GNU_SOURCE)
 set_target_properties(membw mathbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 add_custom_target(bench DEPENDS membw mathbench cardem courtemanche1998 colman2013)
+
+# dem_kernel_bench: the DEM kernel alone on M.yaml's tissue (1 and 2
+# threads, bond-steps/s; bench/README.md).
+add_executable(dem_kernel_bench EXCLUDE_FROM_ALL dem_kernel_bench.c)
+target_include_directories(dem_kernel_bench PRIVATE ${PROJECT_SOURCE_DIR}/core ${PROJECT_SOURCE_DIR}/modules/dem)
+target_link_libraries(dem_kernel_bench PRIVATE cardem_dem_kernel cardem_core OpenMP::OpenMP_C)
+set_target_properties(dem_kernel_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+add_dependencies(bench dem_kernel_bench)

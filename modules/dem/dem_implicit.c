@@ -475,37 +475,18 @@ static void loop_place(void *arg, size_t b0, size_t b1)
 }
 
 /* Bond forces of the iterate: springs at q_{n+1}, shear from the step's
- * contact displacement, dashpots at v_{n+1}. Each bond writes its own
+ * contact displacement, dashpots at v_{n+1}; each body computes the bonds
+ * it owns (dem_bond_pass) and leaves the other body's share in the bond's
  * record. */
-static void loop_bonds(void *arg, size_t k0, size_t k1)
+static void loop_bonds(void *arg, size_t b0, size_t b1)
 {
     ctx_t *C = arg;
-    dem_implicit *I = C->I;
-    dem_system *s = C->s;
-    for (size_t k = k0; k < k1; k++) {
-        if (s->bstate[k] != DEM_BOND_INTACT) {
-            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
-            continue;
-        }
-        const dem_bond_props *P = &s->props[s->btype[k]];
-        uint32_t A = s->pbody[s->bi[k]], B = s->pbody[s->bj[k]];
-        dem_bond_geom G;
-        dem_bond_geometry(s, k, &G);
-        const double *dA = I->dq + 3 * (size_t)A, *dB = I->dq + 3 * (size_t)B;
-        /* contact displacement over the step, rigid motion of each body */
-        double dux = (dB[0] - dB[2] * G.rby) - (dA[0] - dA[2] * G.ray);
-        double duy = (dB[1] + dB[2] * G.rbx) - (dA[1] + dA[2] * G.rax);
-        double us = I->us0[k] + dux * G.tx + duy * G.ty;
-        s->us[k] = us;
-        double vrx = (s->vx[B] - s->omega[B] * G.rby) - (s->vx[A] - s->omega[A] * G.ray);
-        double vry = (s->vy[B] + s->omega[B] * G.rbx) - (s->vy[A] + s->omega[A] * G.rax);
-        double vn = vrx * G.nx + vry * G.ny, vt = vrx * G.tx + vry * G.ty;
-        double fn = -P->kn * (G.g - s->g0[k]), fs = -P->ks * us;
-        dem_bond_finish(s, k, P, A, B, &G, fn, fs, vn, vt);
-    }
+    dem_pass_opts o = {.dq = C->I->dq, .us0 = C->I->us0};
+    dem_bond_pass(C->s, b0, b1, &o);
 }
 
-/* Each body gathers its bonds in bond order (F_{n+1}) and forms its residual. */
+/* Each body adds the bonds whose j it holds, in bond order (F_{n+1}), and
+ * forms its residual. */
 static void loop_residual(void *arg, size_t b0, size_t b1)
 {
     ctx_t *C = arg;
@@ -808,7 +789,7 @@ static void evaluate(dem_implicit *I, dem_system *s, double h, const dem_par *pa
     double t0 = now_s();
     ctx_t C = {.I = I, .s = s, .h = h};
     run(par, I->nb, loop_place, &C);
-    run(par, I->nbonds, loop_bonds, &C);
+    run(par, I->nb, loop_bonds, &C);
     run(par, I->nb, loop_residual, &C);
     I->st.t_residual_s += now_s() - t0;
 }

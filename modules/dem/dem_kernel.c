@@ -156,6 +156,14 @@ void dem_free(dem_system *s)
     free(s->props);
     free(s->boff);
     free(s->bref);
+    free(s->own_off);
+    free(s->own_k);
+    free(s->oth_off);
+    free(s->oth_k);
+    free(s->rec);
+    free(s->ofx);
+    free(s->ofy);
+    free(s->otq);
     free(s);
 }
 
@@ -432,54 +440,150 @@ static void loop_kick_drift(void *arg, size_t b0, size_t b1)
     }
 }
 
-/* Bond forces from the new positions and the half-step velocities; each
- * bond writes only its own record. */
-static void loop_bonds(void *arg, size_t k0, size_t k1)
+/* The bond pass (dem_bond_pass): body A computes the bonds it owns, in
+ * increasing order. The expressions are dem_bond_geometry's and the
+ * dashpot's c = 2 beta sqrt(m_c k) as written there, so each bond's force
+ * has the same bits however the bodies are split. The dashpot coefficients
+ * are kept from the previous bond while its type and 1/m_A + 1/m_B are the
+ * same (a tissue of equal cells: one sqrt pair per pass, not per bond);
+ * the same expression gives the same bits. `implicit` is a constant at
+ * each call site, so each scheme gets its own loop. */
+static inline __attribute__((always_inline)) size_t pass_impl(dem_system *s, size_t b0, size_t b1,
+                                                              const dem_pass_opts *o, int implicit)
+{
+    const uint32_t *restrict bi = s->bi, *restrict bj = s->bj, *restrict pbody = s->pbody;
+    const uint32_t *restrict own_off = s->own_off, *restrict own_k = s->own_k;
+    const uint16_t *restrict btype = s->btype;
+    uint8_t *restrict bstate = s->bstate;
+    const double *restrict px = s->px, *restrict py = s->py, *restrict rad = s->radius;
+    const double *restrict X = s->x, *restrict Y = s->y, *restrict VX = s->vx, *restrict VY = s->vy;
+    const double *restrict W = s->omega, *restrict imc = s->inv_mc, *restrict g0 = s->g0;
+    double *restrict us = s->us, *restrict rec = s->rec;
+    const dem_bond_props *restrict props = s->props;
+    const double h = o->h, *restrict dq = o->dq, *restrict us0 = o->us0;
+    const int may_break = o->may_break, records = s->records;
+    size_t broke = 0;
+    int ctype = -1;
+    double cim = 0.0, ccn = 0.0, ccs = 0.0;
+    for (size_t A = b0; A < b1; A++) {
+        double Fx = s->ext_fx[A], Fy = s->ext_fy[A], T = s->ext_torque[A];
+        const double xA = X[A], yA = Y[A], vxA = VX[A], vyA = VY[A], wA = W[A], imA = imc[A];
+        const double *restrict dA = implicit ? dq + 3 * A : NULL;
+        for (uint32_t q = own_off[A], qe = own_off[A + 1]; q < qe; q++) {
+            size_t k = own_k ? own_k[q] : q;
+            double *restrict R = rec + 3 * k;
+            if (bstate[k] != DEM_BOND_INTACT) {
+                R[0] = R[1] = R[2] = 0.0;
+                if (records)
+                    s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
+                continue;
+            }
+            const uint32_t i = bi[k], j = bj[k], B = pbody[j];
+            const dem_bond_props *restrict P = &props[btype[k]];
+            const double pix = px[i], piy = py[i], ri = rad[i];
+            double dx = px[j] - pix, dy = py[j] - piy, d = __builtin_sqrt(dx * dx + dy * dy);
+            double nx = 1.0, ny = 0.0;
+            if (d > 0.0) {
+                nx = dx / d;
+                ny = dy / d;
+            }
+            const double tx = -ny, ty = nx, g = d - ri - rad[j];
+            double li = ri + 0.5 * g, cx = pix + li * nx, cy = piy + li * ny;
+            double rax = cx - xA, ray = cy - yA, rbx = cx - X[B], rby = cy - Y[B];
+            double vrx = (VX[B] - W[B] * rby) - (vxA - wA * ray);
+            double vry = (VY[B] + W[B] * rbx) - (vyA + wA * rax);
+            double vn = vrx * nx + vry * ny, vt = vrx * tx + vry * ty;
+            double u;
+            if (implicit) {
+                const double *restrict dB = dq + 3 * (size_t)B;
+                double dux = (dB[0] - dB[2] * rby) - (dA[0] - dA[2] * ray);
+                double duy = (dB[1] + dB[2] * rbx) - (dA[1] + dA[2] * rax);
+                u = us0[k] + dux * tx + duy * ty;
+            } else {
+                u = us[k] + vt * h;
+            }
+            us[k] = u;
+            double fn = -P->kn * (g - g0[k]), fs = -P->ks * u;
+            if (may_break && (-fn > P->tensile_strength || fabs(fs) > P->shear_strength)) {
+                bstate[k] = DEM_BOND_BROKEN;
+                R[0] = R[1] = R[2] = 0.0;
+                if (records)
+                    s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
+                broke++;
+                continue;
+            }
+            if (P->beta_n > 0.0 || P->beta_s > 0.0) {
+                double im = imA + imc[B];
+                if (im > 0.0) {
+                    if ((int)btype[k] != ctype || im != cim) {
+                        double mc = 1.0 / im;
+                        ccn = 2.0 * P->beta_n * __builtin_sqrt(mc * P->kn);
+                        ccs = 2.0 * P->beta_s * __builtin_sqrt(mc * P->ks);
+                        ctype = btype[k];
+                        cim = im;
+                    }
+                    fn -= ccn * vn;
+                    fs -= ccs * vt;
+                }
+            }
+            double Fjx = fn * nx + fs * tx, Fjy = fn * ny + fs * ty;
+            double tb = rbx * Fjy - rby * Fjx, ta = -(rax * Fjy - ray * Fjx);
+            R[0] = Fjx;
+            R[1] = Fjy;
+            R[2] = tb;
+            Fx -= Fjx;
+            Fy -= Fjy;
+            T += ta;
+            if (records) {
+                s->bfn[k] = fn;
+                s->bfs[k] = fs;
+                s->bfx[k] = Fjx;
+                s->bfy[k] = Fjy;
+                s->bta[k] = ta;
+                s->btb[k] = tb;
+            }
+        }
+        s->ofx[A] = Fx;
+        s->ofy[A] = Fy;
+        s->otq[A] = T;
+    }
+    return broke;
+}
+
+__attribute__((noinline)) static size_t pass_explicit(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o)
+{
+    return pass_impl(s, b0, b1, o, 0);
+}
+
+__attribute__((noinline)) static size_t pass_implicit(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o)
+{
+    return pass_impl(s, b0, b1, o, 1);
+}
+
+size_t dem_bond_pass(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o)
+{
+    return o->dq ? pass_implicit(s, b0, b1, o) : pass_explicit(s, b0, b1, o);
+}
+
+static void loop_bonds(void *arg, size_t b0, size_t b1)
 {
     loop_ctx *L = arg;
-    dem_system *s = L->s;
-    double h = L->h;
-    for (size_t k = k0; k < k1; k++) {
-        if (s->bstate[k] != DEM_BOND_INTACT) {
-            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
-            continue;
-        }
-        const dem_bond_props *P = &s->props[s->btype[k]];
-        uint32_t A = s->pbody[s->bi[k]], B = s->pbody[s->bj[k]];
-        dem_bond_geom G;
-        dem_bond_geometry(s, k, &G);
-        double nx = G.nx, ny = G.ny, tx = G.tx, ty = G.ty, g = G.g;
-        double rax = G.rax, ray = G.ray, rbx = G.rbx, rby = G.rby;
-        double vrx = (s->vx[B] - s->omega[B] * rby) - (s->vx[A] - s->omega[A] * ray);
-        double vry = (s->vy[B] + s->omega[B] * rbx) - (s->vy[A] + s->omega[A] * rax);
-        double vn = vrx * nx + vry * ny, vt = vrx * tx + vry * ty;
-        double us = s->us[k] + vt * h;
-        s->us[k] = us;
-        double fn = -P->kn * (g - s->g0[k]), fs = -P->ks * us;
-        if (-fn > P->tensile_strength || fabs(fs) > P->shear_strength) {
-            s->bstate[k] = DEM_BOND_BROKEN;
-            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
-            atomic_fetch_add_explicit(&L->broke, 1, memory_order_relaxed);
-            continue;
-        }
-        dem_bond_finish(s, k, P, A, B, &G, fn, fs, vn, vt);
-    }
+    dem_pass_opts o = {.h = L->h, .may_break = 1};
+    size_t broke = dem_bond_pass(L->s, b0, b1, &o);
+    if (broke)
+        atomic_fetch_add_explicit(&L->broke, broke, memory_order_relaxed);
 }
 
 void dem_gather_body(dem_system *s, size_t b)
 {
-    double Fx = s->ext_fx[b], Fy = s->ext_fy[b], T = s->ext_torque[b];
-    for (uint32_t q = s->boff[b]; q < s->boff[b + 1]; q++) {
-        uint32_t r = s->bref[q], k = r >> 1;
-        if (r & 1u) {
-            Fx += s->bfx[k];
-            Fy += s->bfy[k];
-            T += s->btb[k];
-        } else {
-            Fx -= s->bfx[k];
-            Fy -= s->bfy[k];
-            T += s->bta[k];
-        }
+    double Fx = s->ofx[b], Fy = s->ofy[b], T = s->otq[b];
+    const double *restrict rec = s->rec;
+    const uint32_t *restrict oth_k = s->oth_k;
+    for (uint32_t q = s->oth_off[b], qe = s->oth_off[b + 1]; q < qe; q++) {
+        const double *R = rec + 3 * (size_t)oth_k[q];
+        Fx += R[0];
+        Fy += R[1];
+        T += R[2];
     }
     s->fx[b] = Fx;
     s->fy[b] = Fy;
@@ -515,7 +619,7 @@ static size_t evaluate(dem_system *s, double h, const dem_par *par)
     loop_ctx L = {.s = s, .h = h};
     atomic_init(&L.broke, 0);
     dem_run(par, s->n_bodies, loop_kick_drift, &L);
-    dem_run(par, s->n_bonds, loop_bonds, &L);
+    dem_run(par, s->n_bodies, loop_bonds, &L);
     dem_run(par, s->n_bodies, loop_gather_kick, &L);
     size_t broke = atomic_load(&L.broke);
     s->n_broken += broke;
@@ -545,6 +649,46 @@ int dem_finalize(dem_system *s)
     for (size_t k = 0; k < s->n_bonds; k++) {
         s->bref[fill[s->pbody[s->bi[k]]]++] = (uint32_t)(2 * k);
         s->bref[fill[s->pbody[s->bj[k]]]++] = (uint32_t)(2 * k + 1);
+    }
+    free(fill);
+    /* The bond pass: owned bonds (i on the body) and the others (j on it). */
+    size_t nk = s->n_bonds;
+    s->own_off = calloc(nb + 1, sizeof *s->own_off);
+    s->oth_off = calloc(nb + 1, sizeof *s->oth_off);
+    s->oth_k = malloc((nk ? nk : 1) * sizeof *s->oth_k);
+    s->rec = calloc(nk ? 3 * nk : 1, sizeof *s->rec);
+    s->ofx = calloc(nb ? nb : 1, sizeof *s->ofx);
+    s->ofy = calloc(nb ? nb : 1, sizeof *s->ofy);
+    s->otq = calloc(nb ? nb : 1, sizeof *s->otq);
+    if (!s->own_off || !s->oth_off || !s->oth_k || !s->rec || !s->ofx || !s->ofy || !s->otq)
+        return CARDEM_ENOMEM;
+    int sorted = 1;
+    for (size_t k = 0; k < nk; k++) {
+        uint32_t A = s->pbody[s->bi[k]];
+        s->own_off[A + 1]++;
+        s->oth_off[s->pbody[s->bj[k]] + 1]++;
+        if (k > 0 && A < s->pbody[s->bi[k - 1]])
+            sorted = 0;
+    }
+    for (size_t b = 0; b < nb; b++) {
+        s->own_off[b + 1] += s->own_off[b];
+        s->oth_off[b + 1] += s->oth_off[b];
+    }
+    fill = malloc((nb + 1) * sizeof *fill);
+    if (!fill)
+        return CARDEM_ENOMEM;
+    memcpy(fill, s->oth_off, (nb + 1) * sizeof *fill);
+    for (size_t k = 0; k < nk; k++)
+        s->oth_k[fill[s->pbody[s->bj[k]]]++] = (uint32_t)k;
+    if (!sorted) {
+        s->own_k = malloc((nk ? nk : 1) * sizeof *s->own_k);
+        if (!s->own_k) {
+            free(fill);
+            return CARDEM_ENOMEM;
+        }
+        memcpy(fill, s->own_off, (nb + 1) * sizeof *fill);
+        for (size_t k = 0; k < nk; k++)
+            s->own_k[fill[s->pbody[s->bi[k]]]++] = (uint32_t)k;
     }
     free(fill);
     s->finalized = 1;
@@ -644,14 +788,17 @@ double dem_potential_energy(const dem_system *s)
 void dem_bond_virial(const dem_system *s, double W[4])
 {
     W[0] = W[1] = W[2] = W[3] = 0.0;
+    if (!s->rec)
+        return; /* not finalized: no forces yet */
     for (size_t k = 0; k < s->n_bonds; k++) {
         if (s->bstate[k] != DEM_BOND_INTACT)
             continue;
         double dx = s->px[s->bj[k]] - s->px[s->bi[k]], dy = s->py[s->bj[k]] - s->py[s->bi[k]];
-        W[0] += s->bfx[k] * dx;
-        W[1] += s->bfx[k] * dy;
-        W[2] += s->bfy[k] * dx;
-        W[3] += s->bfy[k] * dy;
+        const double *R = s->rec + 3 * k;
+        W[0] += R[0] * dx;
+        W[1] += R[0] * dy;
+        W[2] += R[1] * dx;
+        W[3] += R[1] * dy;
     }
 }
 

@@ -39,9 +39,12 @@
  * A fixed degree of freedom keeps its velocity (zero unless set: a
  * prescribed velocity) and still drifts by it.
  *
- * Determinism: each bond writes only its own record; each body gathers
- * its bonds in increasing bond order from a CSR list. Results are the same
- * bits for any split of the parallel loops and any thread count. */
+ * Determinism: each bond is computed by one body, its owner (the body of
+ * particle i), which sums its owned bonds in increasing bond order and
+ * writes the other body's share to the bond's own record; each body then
+ * adds the records of the bonds whose j it holds, in increasing bond order,
+ * from a CSR list. Results are the same bits for any split of the parallel
+ * loops and any thread count. */
 #ifndef CARDEM_DEM_KERNEL_H
 #define CARDEM_DEM_KERNEL_H
 
@@ -110,6 +113,7 @@ typedef struct dem_system {
     uint8_t *breported;         /**< broken and already reported */
     double *g0;                 /**< rest surface gap (um) */
     double *us;                 /**< accumulated shear displacement (um) */
+    /* per-bond force records, written only while `records` is set: */
     double *bfn, *bfs;          /**< last normal and shear force on j (pN, + along n, t) */
     double *bfx, *bfy;          /**< last force on j (pN) */
     double *bta, *btb;          /**< last torque on body A, on body B (pN um) */
@@ -118,6 +122,18 @@ typedef struct dem_system {
     /* body -> bonds (CSR, built by dem_finalize) */
     uint32_t *boff;             /**< [n_bodies + 1] */
     uint32_t *bref;             /**< 2 b + side (0: body of i, 1: body of j), increasing */
+    /* The bond pass (built by dem_finalize): body b computes the bonds it
+     * owns - those whose particle i is on b - in increasing order, keeps
+     * its own share in ofx/ofy/otq and leaves the share of the body of j
+     * in rec; dem_gather_body adds the bonds whose j is on b. */
+    uint32_t *own_off;          /**< [n_bodies + 1] owned bonds of body b: own_off[b] .. own_off[b+1] ... */
+    uint32_t *own_k;            /**< ... of this list; NULL when the bonds come sorted by the body of i
+                                     (a tissue): then the list is the bond range itself */
+    uint32_t *oth_off, *oth_k;  /**< [n_bodies + 1], [n_bonds]: bonds whose j is on body b, increasing */
+    double *rec;                /**< [3 n_bonds] last force on j (x, y) and torque on the body of j */
+    double *ofx, *ofy, *otq;    /**< external load plus the owned bonds' share, per body */
+    int records;                /**< nonzero: the bond pass also writes bfn, bfs, bfx, bfy, bta, btb
+                                     (off by default; the step does not need them) */
     int finalized;
     size_t n_broken;            /**< broken bonds so far */
     size_t n_reported;          /**< of which reported by dem_take_broken */
@@ -231,9 +247,28 @@ void dem_refresh_forces(dem_system *s, const dem_par *par);
 void dem_run(const dem_par *par, size_t n, dem_range_fn fn, void *arg);
 /** Place body b's particles from its pose (x, y, theta) and their offsets. */
 void dem_place_body(dem_system *s, size_t b);
-/** fx, fy, torque of body b: external load plus its bonds' last force
- *  records, summed in increasing bond order (the same bits on any split). */
+/** fx, fy, torque of body b: its share from the last bond pass (external
+ *  load, then the bonds it owns in increasing order) plus the records of
+ *  the bonds whose j is on b, in increasing order (the same bits on any
+ *  split). */
 void dem_gather_body(dem_system *s, size_t b);
+
+/** How the bond pass advances the shear spring. */
+typedef struct {
+    double h;          /**< explicit: u_s += (v_rel . t) h (0: evaluate only) */
+    const double *dq;  /**< implicit, when non-NULL: u_s = us0 + du . t, du the contact's rigid
+                            displacement from the step's body displacements dq[3 body + (x, y, theta)] */
+    const double *us0; /**< implicit: shear displacements at the start of the step */
+    int may_break;     /**< compare with the strengths and break (explicit) */
+} dem_pass_opts;
+
+/** The bond pass over bodies [b0, b1): each computes the bonds it owns
+ *  (geometry at the current positions, springs, dashpots at the current
+ *  velocities, shear as `o` says), its own share into ofx/ofy/otq and the
+ *  share of the body of j into rec (and bfn..btb while s->records). A
+ *  broken bond carries nothing. Returns the bonds broken. Bodies may be
+ *  split among threads in any way: each bond is written by its owner. */
+size_t dem_bond_pass(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o);
 
 /** Geometry of bond k at the particles' current positions: unit normal n
  *  (from particle i to j; (1, 0) when they coincide), tangent t = (-n_y,
@@ -267,30 +302,6 @@ static inline void dem_bond_geometry(const dem_system *s, size_t k, dem_bond_geo
     G->rby = cy - s->y[B];
     G->ran = G->rax * ny - G->ray * nx;
     G->rbn = G->rbx * ny - G->rby * nx;
-}
-
-/** The dashpots (c = 2 beta sqrt(m_c k), along n and t, from the relative
- *  contact velocity's parts vn, vt) added to the spring forces fn, fs of
- *  bond k, and its force record written: fn, fs, the force on j and the
- *  torques on A and B. */
-static inline void dem_bond_finish(dem_system *s, size_t k, const dem_bond_props *P, uint32_t A, uint32_t B,
-                                   const dem_bond_geom *G, double fn, double fs, double vn, double vt)
-{
-    if (P->beta_n > 0.0 || P->beta_s > 0.0) {
-        double im = s->inv_mc[A] + s->inv_mc[B];
-        if (im > 0.0) {
-            double mc = 1.0 / im;
-            fn -= 2.0 * P->beta_n * __builtin_sqrt(mc * P->kn) * vn;
-            fs -= 2.0 * P->beta_s * __builtin_sqrt(mc * P->ks) * vt;
-        }
-    }
-    double Fx = fn * G->nx + fs * G->tx, Fy = fn * G->ny + fs * G->ty;
-    s->bfn[k] = fn;
-    s->bfs[k] = fs;
-    s->bfx[k] = Fx;
-    s->bfy[k] = Fy;
-    s->btb[k] = G->rbx * Fy - G->rby * Fx;
-    s->bta[k] = -(G->rax * Fy - G->ray * Fx);
 }
 
 /** One velocity-Verlet step of h (ms). Returns the number of bonds that

@@ -677,6 +677,7 @@ START_TEST(bond_breaks_at_strength)
     dem_fix(s, 1, DEM_FIX_ALL);
     dem_fix(s, 0, DEM_FIX_ALL);
     s->vx[1] = 0.01;
+    s->records = 1; /* bfx, bfn read below */
     ck_assert_int_eq(dem_finalize(s), 0);
     uint32_t out[4];
     int broke_at = -1;
@@ -1206,6 +1207,7 @@ START_TEST(implicit_bond_breaks)
     dem_fix(s, 0, DEM_FIX_ALL);
     dem_fix(s, 1, DEM_FIX_ALL);
     s->vx[1] = 0.01;
+    s->records = 1; /* bfx read below */
     ck_assert_int_eq(dem_finalize(s), 0);
     dem_implicit *I = implicit(s, 1.0, DEM_SOLVE_CHOLMOD);
     long broke_at = -1;

@@ -1,0 +1,120 @@
+/* dem_kernel_bench — the DEM kernel alone on M.yaml's tissue (fibres
+ * layout, seed 1, 100 x 16 um cells of 9 particles, bond gap 0.25 r; the
+ * layout and bonds of core/tissue.c, so 1200 x 400 gives M's 6,864,533
+ * bonds) with the dem module's bond constants at the real mass (kn 2.175e4
+ * pN/um, ks kn/2, beta 0.2 ... as set below), bottom row fixed in y, small
+ * random velocities: dem_step on 1 and on 2 OpenMP threads (the host's
+ * static split), interleaved, bond-steps/s of each; and the 1- and
+ * 2-thread states compared bit for bit.
+ *
+ * Usage: dem_kernel_bench [NX NY STEPS REPEATS]   (default 1200 400 40 2)
+ * For callgrind: dem_kernel_bench 120 40 20 1 1 (last argument 1: one
+ * thread only). Not a test. */
+#define _POSIX_C_SOURCE 199309L
+#include <omp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "dem_kernel.h"
+#include "tissue.h"
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int omp_for(void *ctx, size_t n, dem_range_fn fn, void *arg)
+{
+    int T = *(int *)ctx;
+#pragma omp parallel num_threads(T)
+    {
+        size_t t = (size_t)omp_get_thread_num(), nt = (size_t)omp_get_num_threads();
+        size_t b = n * t / nt, e = n * (t + 1) / nt;
+        if (b < e)
+            fn(arg, b, e);
+    }
+    return 0;
+}
+
+static dem_system *build(const cardem_tissue *v)
+{
+    /* the dem module at M.yaml's settings (20 kPa, thickness 13.95 um) */
+    dem_bond_props p = {.kn = 2.175e4, .ks = 1.087e4, .beta_n = 0.2, .beta_s = 0.2};
+    dem_system *s = NULL;
+    if (dem_from_tissue(v, 1.06e-3 * 13.95, &p, DEM_REST_AT_SETUP, &s) != CARDEM_OK)
+        return NULL;
+    for (size_t c = 0; c < 1200 && c < s->n_bodies; c++)
+        dem_fix(s, c, DEM_FIX_Y);
+    uint64_t r = 88172645463325252ull;
+    for (size_t b = 0; b < s->n_bodies; b++) {
+        double u[3];
+        for (int c = 0; c < 3; c++) {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            u[c] = (double)(r >> 11) / 9007199254740992.0 - 0.5;
+        }
+        if (!(s->fixed[b] & DEM_FIX_Y))
+            s->vy[b] = 1e-3 * u[1];
+        s->vx[b] = 1e-3 * u[0];
+        s->omega[b] = 1e-5 * u[2];
+    }
+    return dem_finalize(s) ? NULL : s;
+}
+
+int main(int argc, char **argv)
+{
+    size_t nx = argc > 1 ? strtoul(argv[1], NULL, 10) : 1200, ny = argc > 2 ? strtoul(argv[2], NULL, 10) : 400;
+    int steps = argc > 3 ? atoi(argv[3]) : 40, reps = argc > 4 ? atoi(argv[4]) : 2;
+    int only1 = argc > 5 && atoi(argv[5]) == 1;
+    cdm_tissue_spec sp = {.layout = CDM_LAYOUT_FIBRES, .cells_x = nx, .cells_y = ny, .n_cells = nx * ny,
+                          .cell_length_um = 100.0, .cell_width_um = 16.0, .seed = 1,
+                          .particles_per_cell = 9, .bond_gap_r = 0.25};
+    cdm_tissue *t = NULL;
+    cdm_err err = {0};
+    if (cdm_tissue_build(&sp, &t, &err)) {
+        fprintf(stderr, "tissue: %s\n", err.msg);
+        return 1;
+    }
+    const cardem_tissue *v = cdm_tissue_view(t);
+    dem_system *s[2] = {build(v), only1 ? NULL : build(v)};
+    if (!s[0] || (!only1 && !s[1])) {
+        fprintf(stderr, "dem system: failed\n");
+        return 1;
+    }
+    double h = 0.00106383; /* the M run's DEM step (ms) */
+    printf("cells %zu x %zu, bodies %zu, particles %zu, bonds %zu, steps %d per run\n", nx, ny, s[0]->n_bodies,
+           s[0]->n_particles, s[0]->n_bonds, steps);
+    int nth[2] = {1, 2};
+    for (int rep = 0; rep < reps; rep++)
+        for (int q = 0; q < (only1 ? 1 : 2); q++) {
+            dem_par par = {.fn = omp_for, .ctx = &nth[q]};
+            double t0 = now_s();
+            for (int n = 0; n < steps; n++)
+                dem_step(s[q], h, &par);
+            double dt = now_s() - t0;
+            printf("threads %d repeat %d: %.3f s, %.4g bond-steps/s, %.2f ns per bond-step\n", nth[q], rep + 1, dt,
+                   (double)s[q]->n_bonds * steps / dt, 1e9 * dt / ((double)s[q]->n_bonds * steps));
+        }
+    if (!only1) {
+        int same = memcmp(s[0]->x, s[1]->x, s[0]->n_bodies * sizeof(double)) == 0 &&
+                   memcmp(s[0]->vy, s[1]->vy, s[0]->n_bodies * sizeof(double)) == 0 &&
+                   memcmp(s[0]->omega, s[1]->omega, s[0]->n_bodies * sizeof(double)) == 0 &&
+                   memcmp(s[0]->us, s[1]->us, s[0]->n_bonds * sizeof(double)) == 0;
+        printf("1 and 2 threads bit-identical: %s\n", same ? "yes" : "NO");
+        if (!same)
+            return 1;
+    }
+    double xs = 0;
+    for (size_t b = 0; b < s[0]->n_bodies; b++)
+        xs += s[0]->x[b] + s[0]->omega[b];
+    printf("checksum %.17g\n", xs);
+    dem_free(s[0]);
+    dem_free(s[1]);
+    cdm_tissue_free(t);
+    return 0;
+}
