@@ -441,128 +441,323 @@ static void loop_kick_drift(void *arg, size_t b0, size_t b1)
 }
 
 /* The bond pass (dem_bond_pass): body A computes the bonds it owns, in
- * increasing order. The expressions are dem_bond_geometry's and the
- * dashpot's c = 2 beta sqrt(m_c k) as written there, so each bond's force
- * has the same bits however the bodies are split. The dashpot coefficients
- * are kept from the previous bond while its type and 1/m_A + 1/m_B are the
- * same (a tissue of equal cells: one sqrt pair per pass, not per bond);
- * the same expression gives the same bits. `implicit` is a constant at
- * each call site, so each scheme gets its own loop. */
-static inline __attribute__((always_inline)) size_t pass_impl(dem_system *s, size_t b0, size_t b1,
-                                                              const dem_pass_opts *o, int implicit)
+ * increasing order, in blocks: first each bond of the block alone (its
+ * force on j and torque on B into rec, its torque on A into a buffer),
+ * then each body's sum over its bonds of the block in bond order. The
+ * expressions are dem_bond_geometry's and the dashpot's c = 2 beta
+ * sqrt(m_c k) as written there, so each bond's force has the same bits
+ * however the bodies are split, and the sums the same order. The dashpot
+ * coefficients are kept from the previous bond while its type and
+ * 1/m_A + 1/m_B are the same (a tissue of equal cells: one sqrt pair per
+ * pass, not two per bond); the same expression gives the same bits.
+ * `implicit` is a constant at each call site, so each scheme gets its own
+ * loop. With one bond type, bonds sorted by owner and no records, 8 bonds
+ * at a time in AVX-512 vectors where the CPU has it (pass_block_avx512):
+ * the same operations in the same order lane by lane (no FMA: ISO C's
+ * -ffp-contract=off and plain mul/add intrinsics), so the same bits. */
+enum { PASS_BLOCK = 256 };
+
+typedef struct {
+    dem_system *s;
+    const dem_pass_opts *o;
+    double *ta; /* [PASS_BLOCK] torque on the owner of each bond of the block */
+    int ctype;  /* dashpot coefficients of the last bond computed: type, 1/m_A + 1/m_B */
+    double cim, ccn, ccs;
+    size_t broke;
+} pass_env;
+
+/* Bond k (owned by body A): rec[3k..3k+2] and *ta; returns 1 if it broke. */
+static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k, double *ta, int implicit)
 {
-    const uint32_t *restrict bi = s->bi, *restrict bj = s->bj, *restrict pbody = s->pbody;
-    const uint32_t *restrict own_off = s->own_off, *restrict own_k = s->own_k;
-    const uint16_t *restrict btype = s->btype;
-    uint8_t *restrict bstate = s->bstate;
-    const double *restrict px = s->px, *restrict py = s->py, *restrict rad = s->radius;
-    const double *restrict X = s->x, *restrict Y = s->y, *restrict VX = s->vx, *restrict VY = s->vy;
-    const double *restrict W = s->omega, *restrict imc = s->inv_mc, *restrict g0 = s->g0;
-    double *restrict us = s->us, *restrict rec = s->rec;
-    const dem_bond_props *restrict props = s->props;
-    const double h = o->h, *restrict dq = o->dq, *restrict us0 = o->us0;
-    const int may_break = o->may_break, records = s->records;
-    size_t broke = 0;
-    int ctype = -1;
-    double cim = 0.0, ccn = 0.0, ccs = 0.0;
-    for (size_t A = b0; A < b1; A++) {
-        double Fx = s->ext_fx[A], Fy = s->ext_fy[A], T = s->ext_torque[A];
-        const double xA = X[A], yA = Y[A], vxA = VX[A], vyA = VY[A], wA = W[A], imA = imc[A];
-        const double *restrict dA = implicit ? dq + 3 * A : NULL;
-        for (uint32_t q = own_off[A], qe = own_off[A + 1]; q < qe; q++) {
-            size_t k = own_k ? own_k[q] : q;
-            double *restrict R = rec + 3 * k;
-            if (bstate[k] != DEM_BOND_INTACT) {
-                R[0] = R[1] = R[2] = 0.0;
-                if (records)
-                    s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
-                continue;
+    dem_system *s = E->s;
+    double *R = s->rec + 3 * k;
+    if (s->bstate[k] != DEM_BOND_INTACT) {
+        R[0] = R[1] = R[2] = *ta = 0.0;
+        if (s->records)
+            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
+        return 0;
+    }
+    const uint32_t i = s->bi[k], j = s->bj[k], A = s->pbody[i], B = s->pbody[j];
+    const dem_bond_props *P = &s->props[s->btype[k]];
+    const double pix = s->px[i], piy = s->py[i], ri = s->radius[i];
+    double dx = s->px[j] - pix, dy = s->py[j] - piy, d = __builtin_sqrt(dx * dx + dy * dy);
+    double nx = 1.0, ny = 0.0;
+    if (d > 0.0) {
+        nx = dx / d;
+        ny = dy / d;
+    }
+    const double tx = -ny, ty = nx, g = d - ri - s->radius[j];
+    double li = ri + 0.5 * g, cx = pix + li * nx, cy = piy + li * ny;
+    double rax = cx - s->x[A], ray = cy - s->y[A], rbx = cx - s->x[B], rby = cy - s->y[B];
+    double vrx = (s->vx[B] - s->omega[B] * rby) - (s->vx[A] - s->omega[A] * ray);
+    double vry = (s->vy[B] + s->omega[B] * rbx) - (s->vy[A] + s->omega[A] * rax);
+    double vn = vrx * nx + vry * ny, vt = vrx * tx + vry * ty;
+    double u;
+    if (implicit) {
+        const double *dA = E->o->dq + 3 * (size_t)A, *dB = E->o->dq + 3 * (size_t)B;
+        double dux = (dB[0] - dB[2] * rby) - (dA[0] - dA[2] * ray);
+        double duy = (dB[1] + dB[2] * rbx) - (dA[1] + dA[2] * rax);
+        u = E->o->us0[k] + dux * tx + duy * ty;
+    } else {
+        u = s->us[k] + vt * E->o->h;
+    }
+    s->us[k] = u;
+    double fn = -P->kn * (g - s->g0[k]), fs = -P->ks * u;
+    if (E->o->may_break && (-fn > P->tensile_strength || fabs(fs) > P->shear_strength)) {
+        s->bstate[k] = DEM_BOND_BROKEN;
+        R[0] = R[1] = R[2] = *ta = 0.0;
+        if (s->records)
+            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
+        return 1;
+    }
+    if (P->beta_n > 0.0 || P->beta_s > 0.0) {
+        double im = s->inv_mc[A] + s->inv_mc[B];
+        if (im > 0.0) {
+            if ((int)s->btype[k] != E->ctype || im != E->cim) {
+                double mc = 1.0 / im;
+                E->ccn = 2.0 * P->beta_n * __builtin_sqrt(mc * P->kn);
+                E->ccs = 2.0 * P->beta_s * __builtin_sqrt(mc * P->ks);
+                E->ctype = s->btype[k];
+                E->cim = im;
             }
-            const uint32_t i = bi[k], j = bj[k], B = pbody[j];
-            const dem_bond_props *restrict P = &props[btype[k]];
-            const double pix = px[i], piy = py[i], ri = rad[i];
-            double dx = px[j] - pix, dy = py[j] - piy, d = __builtin_sqrt(dx * dx + dy * dy);
-            double nx = 1.0, ny = 0.0;
-            if (d > 0.0) {
-                nx = dx / d;
-                ny = dy / d;
-            }
-            const double tx = -ny, ty = nx, g = d - ri - rad[j];
-            double li = ri + 0.5 * g, cx = pix + li * nx, cy = piy + li * ny;
-            double rax = cx - xA, ray = cy - yA, rbx = cx - X[B], rby = cy - Y[B];
-            double vrx = (VX[B] - W[B] * rby) - (vxA - wA * ray);
-            double vry = (VY[B] + W[B] * rbx) - (vyA + wA * rax);
-            double vn = vrx * nx + vry * ny, vt = vrx * tx + vry * ty;
-            double u;
-            if (implicit) {
-                const double *restrict dB = dq + 3 * (size_t)B;
-                double dux = (dB[0] - dB[2] * rby) - (dA[0] - dA[2] * ray);
-                double duy = (dB[1] + dB[2] * rbx) - (dA[1] + dA[2] * rax);
-                u = us0[k] + dux * tx + duy * ty;
-            } else {
-                u = us[k] + vt * h;
-            }
-            us[k] = u;
-            double fn = -P->kn * (g - g0[k]), fs = -P->ks * u;
-            if (may_break && (-fn > P->tensile_strength || fabs(fs) > P->shear_strength)) {
-                bstate[k] = DEM_BOND_BROKEN;
-                R[0] = R[1] = R[2] = 0.0;
-                if (records)
-                    s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
-                broke++;
-                continue;
-            }
-            if (P->beta_n > 0.0 || P->beta_s > 0.0) {
-                double im = imA + imc[B];
-                if (im > 0.0) {
-                    if ((int)btype[k] != ctype || im != cim) {
-                        double mc = 1.0 / im;
-                        ccn = 2.0 * P->beta_n * __builtin_sqrt(mc * P->kn);
-                        ccs = 2.0 * P->beta_s * __builtin_sqrt(mc * P->ks);
-                        ctype = btype[k];
-                        cim = im;
-                    }
-                    fn -= ccn * vn;
-                    fs -= ccs * vt;
+            fn -= E->ccn * vn;
+            fs -= E->ccs * vt;
+        }
+    }
+    double Fjx = fn * nx + fs * tx, Fjy = fn * ny + fs * ty;
+    double tb = rbx * Fjy - rby * Fjx;
+    R[0] = Fjx;
+    R[1] = Fjy;
+    R[2] = tb;
+    *ta = -(rax * Fjy - ray * Fjx);
+    if (s->records) {
+        s->bfn[k] = fn;
+        s->bfs[k] = fs;
+        s->bfx[k] = Fjx;
+        s->bfy[k] = Fjy;
+        s->bta[k] = *ta;
+        s->btb[k] = tb;
+    }
+    return 0;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define DEM_AVX512 1
+#define AVX512_FN __attribute__((target("avx512f"), always_inline)) static inline
+
+/* Bonds k .. k+7, one bond type (props[0]), owners from pbody[bi]. */
+AVX512_FN void lanes8(pass_env *E, size_t k, double *ta, int implicit)
+{
+    dem_system *s = E->s;
+    const dem_bond_props *P = &s->props[0];
+    const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), half = _mm512_set1_pd(0.5);
+    const __m512i sign = _mm512_set1_epi64((long long)0x8000000000000000ull);
+#define NEG(v) _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(v), sign))
+    __m256i vi = _mm256_loadu_si256((const __m256i *)(s->bi + k));
+    __m256i vj = _mm256_loadu_si256((const __m256i *)(s->bj + k));
+    __mmask8 intact = _mm512_cmpeq_epi64_mask(_mm512_cvtepu8_epi64(_mm_loadl_epi64((const __m128i *)(s->bstate + k))),
+                                              _mm512_setzero_si512());
+    __m256i vA = _mm256_i32gather_epi32((const int *)s->pbody, vi, 4);
+    __m256i vB = _mm256_i32gather_epi32((const int *)s->pbody, vj, 4);
+    __m512d pix = _mm512_i32gather_pd(vi, s->px, 8), piy = _mm512_i32gather_pd(vi, s->py, 8);
+    __m512d ri = _mm512_i32gather_pd(vi, s->radius, 8);
+    __m512d dx = _mm512_sub_pd(_mm512_i32gather_pd(vj, s->px, 8), pix);
+    __m512d dy = _mm512_sub_pd(_mm512_i32gather_pd(vj, s->py, 8), piy);
+    __m512d d = _mm512_sqrt_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)));
+    __mmask8 dpos = _mm512_cmp_pd_mask(d, zero, _CMP_GT_OQ);
+    __m512d nx = _mm512_mask_div_pd(one, dpos, dx, d), ny = _mm512_maskz_div_pd(dpos, dy, d);
+    __m512d tx = NEG(ny), ty = nx;
+    __m512d g = _mm512_sub_pd(_mm512_sub_pd(d, ri), _mm512_i32gather_pd(vj, s->radius, 8));
+    __m512d li = _mm512_add_pd(ri, _mm512_mul_pd(half, g));
+    __m512d cx = _mm512_add_pd(pix, _mm512_mul_pd(li, nx)), cy = _mm512_add_pd(piy, _mm512_mul_pd(li, ny));
+    __m512d rax = _mm512_sub_pd(cx, _mm512_i32gather_pd(vA, s->x, 8));
+    __m512d ray = _mm512_sub_pd(cy, _mm512_i32gather_pd(vA, s->y, 8));
+    __m512d rbx = _mm512_sub_pd(cx, _mm512_i32gather_pd(vB, s->x, 8));
+    __m512d rby = _mm512_sub_pd(cy, _mm512_i32gather_pd(vB, s->y, 8));
+    __m512d wA = _mm512_i32gather_pd(vA, s->omega, 8), wB = _mm512_i32gather_pd(vB, s->omega, 8);
+    __m512d vrx = _mm512_sub_pd(_mm512_sub_pd(_mm512_i32gather_pd(vB, s->vx, 8), _mm512_mul_pd(wB, rby)),
+                                _mm512_sub_pd(_mm512_i32gather_pd(vA, s->vx, 8), _mm512_mul_pd(wA, ray)));
+    __m512d vry = _mm512_sub_pd(_mm512_add_pd(_mm512_i32gather_pd(vB, s->vy, 8), _mm512_mul_pd(wB, rbx)),
+                                _mm512_add_pd(_mm512_i32gather_pd(vA, s->vy, 8), _mm512_mul_pd(wA, rax)));
+    __m512d vn = _mm512_add_pd(_mm512_mul_pd(vrx, nx), _mm512_mul_pd(vry, ny));
+    __m512d vt = _mm512_add_pd(_mm512_mul_pd(vrx, tx), _mm512_mul_pd(vry, ty));
+    __m512d u;
+    if (implicit) {
+        const double *dq = E->o->dq;
+        __m256i a3 = _mm256_add_epi32(_mm256_add_epi32(vA, vA), vA), b3 = _mm256_add_epi32(_mm256_add_epi32(vB, vB), vB);
+        __m512d dA0 = _mm512_i32gather_pd(a3, dq, 8), dA1 = _mm512_i32gather_pd(a3, dq + 1, 8);
+        __m512d dA2 = _mm512_i32gather_pd(a3, dq + 2, 8);
+        __m512d dB0 = _mm512_i32gather_pd(b3, dq, 8), dB1 = _mm512_i32gather_pd(b3, dq + 1, 8);
+        __m512d dB2 = _mm512_i32gather_pd(b3, dq + 2, 8);
+        __m512d dux = _mm512_sub_pd(_mm512_sub_pd(dB0, _mm512_mul_pd(dB2, rby)), _mm512_sub_pd(dA0, _mm512_mul_pd(dA2, ray)));
+        __m512d duy = _mm512_sub_pd(_mm512_add_pd(dB1, _mm512_mul_pd(dB2, rbx)), _mm512_add_pd(dA1, _mm512_mul_pd(dA2, rax)));
+        u = _mm512_add_pd(_mm512_add_pd(_mm512_loadu_pd(E->o->us0 + k), _mm512_mul_pd(dux, tx)), _mm512_mul_pd(duy, ty));
+    } else {
+        u = _mm512_add_pd(_mm512_loadu_pd(s->us + k), _mm512_mul_pd(vt, _mm512_set1_pd(E->o->h)));
+    }
+    _mm512_mask_storeu_pd(s->us + k, intact, u);
+    __m512d fn = _mm512_mul_pd(_mm512_set1_pd(-P->kn), _mm512_sub_pd(g, _mm512_loadu_pd(s->g0 + k)));
+    __m512d fs = _mm512_mul_pd(_mm512_set1_pd(-P->ks), u);
+    __mmask8 live = intact;
+    if (E->o->may_break) {
+        __mmask8 brk = intact & (_mm512_cmp_pd_mask(NEG(fn), _mm512_set1_pd(P->tensile_strength), _CMP_GT_OQ) |
+                                 _mm512_cmp_pd_mask(_mm512_abs_pd(fs), _mm512_set1_pd(P->shear_strength), _CMP_GT_OQ));
+        if (brk) {
+            for (int l = 0; l < 8; l++)
+                if (brk & (1u << l)) {
+                    s->bstate[k + (size_t)l] = DEM_BOND_BROKEN;
+                    E->broke++;
                 }
-            }
-            double Fjx = fn * nx + fs * tx, Fjy = fn * ny + fs * ty;
-            double tb = rbx * Fjy - rby * Fjx, ta = -(rax * Fjy - ray * Fjx);
-            R[0] = Fjx;
-            R[1] = Fjy;
-            R[2] = tb;
-            Fx -= Fjx;
-            Fy -= Fjy;
-            T += ta;
-            if (records) {
-                s->bfn[k] = fn;
-                s->bfs[k] = fs;
-                s->bfx[k] = Fjx;
-                s->bfy[k] = Fjy;
-                s->bta[k] = ta;
-                s->btb[k] = tb;
+            live = (__mmask8)(intact & ~brk);
+        }
+    }
+    if (P->beta_n > 0.0 || P->beta_s > 0.0) {
+        __m512d im = _mm512_add_pd(_mm512_i32gather_pd(vA, s->inv_mc, 8), _mm512_i32gather_pd(vB, s->inv_mc, 8));
+        __mmask8 pos = _mm512_cmp_pd_mask(im, zero, _CMP_GT_OQ) & live;
+        __m512d cn, cs;
+        if (E->ctype == 0 && (pos & ~_mm512_cmp_pd_mask(im, _mm512_set1_pd(E->cim), _CMP_EQ_OQ)) == 0) {
+            cn = _mm512_set1_pd(E->ccn);
+            cs = _mm512_set1_pd(E->ccs);
+        } else {
+            __m512d mc = _mm512_div_pd(one, im);
+            cn = _mm512_mul_pd(_mm512_set1_pd(2.0 * P->beta_n), _mm512_sqrt_pd(_mm512_mul_pd(mc, _mm512_set1_pd(P->kn))));
+            cs = _mm512_mul_pd(_mm512_set1_pd(2.0 * P->beta_s), _mm512_sqrt_pd(_mm512_mul_pd(mc, _mm512_set1_pd(P->ks))));
+            if (pos) {
+                double imv[8], cnv[8], csv[8];
+                _mm512_storeu_pd(imv, im);
+                _mm512_storeu_pd(cnv, cn);
+                _mm512_storeu_pd(csv, cs);
+                int l = 31 - __builtin_clz((unsigned)pos);
+                E->ctype = 0;
+                E->cim = imv[l];
+                E->ccn = cnv[l];
+                E->ccs = csv[l];
             }
         }
-        s->ofx[A] = Fx;
-        s->ofy[A] = Fy;
-        s->otq[A] = T;
+        fn = _mm512_mask_sub_pd(fn, pos, fn, _mm512_mul_pd(cn, vn));
+        fs = _mm512_mask_sub_pd(fs, pos, fs, _mm512_mul_pd(cs, vt));
     }
-    return broke;
+    __m512d Fjx = _mm512_maskz_mov_pd(live, _mm512_add_pd(_mm512_mul_pd(fn, nx), _mm512_mul_pd(fs, tx)));
+    __m512d Fjy = _mm512_maskz_mov_pd(live, _mm512_add_pd(_mm512_mul_pd(fn, ny), _mm512_mul_pd(fs, ty)));
+    __m512d tb = _mm512_maskz_mov_pd(live, _mm512_sub_pd(_mm512_mul_pd(rbx, Fjy), _mm512_mul_pd(rby, Fjx)));
+    __m512d tA = _mm512_maskz_mov_pd(live, NEG(_mm512_sub_pd(_mm512_mul_pd(rax, Fjy), _mm512_mul_pd(ray, Fjx))));
+    _mm512_storeu_pd(ta, tA);
+    const __m256i i3 = _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21);
+    double *R = s->rec + 3 * k;
+    _mm512_i32scatter_pd(R, i3, Fjx, 8);
+    _mm512_i32scatter_pd(R + 1, i3, Fjy, 8);
+    _mm512_i32scatter_pd(R + 2, i3, tb, 8);
+#undef NEG
 }
 
-__attribute__((noinline)) static size_t pass_explicit(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o)
+__attribute__((target("avx512f"), noinline)) static void block_avx512_explicit(pass_env *E, size_t k0, size_t k1)
 {
-    return pass_impl(s, b0, b1, o, 0);
+    size_t k = k0;
+    for (; k + 8 <= k1; k += 8)
+        lanes8(E, k, E->ta + (k - k0), 0);
+    for (; k < k1; k++)
+        E->broke += (size_t)bond_one(E, k, E->ta + (k - k0), 0);
 }
 
-__attribute__((noinline)) static size_t pass_implicit(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o)
+__attribute__((target("avx512f"), noinline)) static void block_avx512_implicit(pass_env *E, size_t k0, size_t k1)
 {
-    return pass_impl(s, b0, b1, o, 1);
+    size_t k = k0;
+    for (; k + 8 <= k1; k += 8)
+        lanes8(E, k, E->ta + (k - k0), 1);
+    for (; k < k1; k++)
+        E->broke += (size_t)bond_one(E, k, E->ta + (k - k0), 1);
+}
+
+static int cpu_avx512(void)
+{
+    static int have = -1;
+    if (have < 0) {
+        __builtin_cpu_init();
+        have = __builtin_cpu_supports("avx512f") ? 1 : 0;
+    }
+    return have;
+}
+#endif
+
+/* Bonds of list positions [q0, q1) alone (k = own_k[q], or q itself). */
+static inline __attribute__((always_inline)) void block_scalar(pass_env *E, size_t q0, size_t q1, int implicit)
+{
+    const uint32_t *own_k = E->s->own_k;
+    for (size_t q = q0; q < q1; q++)
+        E->broke += (size_t)bond_one(E, own_k ? own_k[q] : q, E->ta + (q - q0), implicit);
+}
+
+__attribute__((noinline)) static void block_scalar_explicit(pass_env *E, size_t q0, size_t q1)
+{
+    block_scalar(E, q0, q1, 0);
+}
+
+__attribute__((noinline)) static void block_scalar_implicit(pass_env *E, size_t q0, size_t q1)
+{
+    block_scalar(E, q0, q1, 1);
+}
+
+int dem_pass_vector_width(const dem_system *s)
+{
+#ifdef DEM_AVX512
+    if (!s->no_simd && s->n_props == 1 && !s->own_k && !s->records && s->n_particles < ((size_t)1 << 31) &&
+        3 * s->n_bodies < ((size_t)1 << 31) && cpu_avx512())
+        return 8;
+#else
+    (void)s;
+#endif
+    return 1;
 }
 
 size_t dem_bond_pass(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o)
 {
-    return o->dq ? pass_implicit(s, b0, b1, o) : pass_explicit(s, b0, b1, o);
+    if (b0 >= b1)
+        return 0;
+    double ta[PASS_BLOCK];
+    pass_env E = {.s = s, .o = o, .ta = ta, .ctype = -1};
+    int implicit = o->dq != NULL, vec = dem_pass_vector_width(s) > 1;
+    const uint32_t *own_off = s->own_off, *own_k = s->own_k;
+    const double *rec = s->rec;
+    size_t A = b0, qe = own_off[b1];
+    double Fx = s->ext_fx[A], Fy = s->ext_fy[A], T = s->ext_torque[A];
+    for (size_t q0 = own_off[b0]; q0 < qe; q0 += PASS_BLOCK) {
+        size_t q1 = q0 + PASS_BLOCK < qe ? q0 + PASS_BLOCK : qe;
+#ifdef DEM_AVX512
+        if (vec)
+            (implicit ? block_avx512_implicit : block_avx512_explicit)(&E, q0, q1);
+        else
+#endif
+            (implicit ? block_scalar_implicit : block_scalar_explicit)(&E, q0, q1);
+        /* each owner's sum over its bonds of the block, in bond order */
+        for (size_t q = q0; q < q1; q++) {
+            while (q >= own_off[A + 1]) {
+                s->ofx[A] = Fx;
+                s->ofy[A] = Fy;
+                s->otq[A] = T;
+                A++;
+                Fx = s->ext_fx[A];
+                Fy = s->ext_fy[A];
+                T = s->ext_torque[A];
+            }
+            const double *R = rec + 3 * (own_k ? own_k[q] : q);
+            Fx -= R[0];
+            Fy -= R[1];
+            T += ta[q - q0];
+        }
+    }
+    (void)vec;
+    for (;;) {
+        s->ofx[A] = Fx;
+        s->ofy[A] = Fy;
+        s->otq[A] = T;
+        if (++A >= b1)
+            break;
+        Fx = s->ext_fx[A];
+        Fy = s->ext_fy[A];
+        T = s->ext_torque[A];
+    }
+    return E.broke;
 }
 
 static void loop_bonds(void *arg, size_t b0, size_t b1)

@@ -134,6 +134,7 @@ typedef struct dem_system {
     double *ofx, *ofy, *otq;    /**< external load plus the owned bonds' share, per body */
     int records;                /**< nonzero: the bond pass also writes bfn, bfs, bfx, bfy, bta, btb
                                      (off by default; the step does not need them) */
+    int no_simd;                /**< nonzero: the bond pass in scalar code only (same bits) */
     int finalized;
     size_t n_broken;            /**< broken bonds so far */
     size_t n_reported;          /**< of which reported by dem_take_broken */
@@ -269,6 +270,10 @@ typedef struct {
  *  broken bond carries nothing. Returns the bonds broken. Bodies may be
  *  split among threads in any way: each bond is written by its owner. */
 size_t dem_bond_pass(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o);
+/** Bonds per vector of the bond pass: 8 (AVX-512, chosen at run time) with
+ *  one bond type, bonds sorted by owner, records off and no_simd unset;
+ *  else 1. Either way the same bits. */
+int dem_pass_vector_width(const dem_system *s);
 
 /** Geometry of bond k at the particles' current positions: unit normal n
  *  (from particle i to j; (1, 0) when they coincide), tangent t = (-n_y,

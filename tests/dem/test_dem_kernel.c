@@ -791,12 +791,18 @@ static cdm_tissue *small_tissue(size_t nx, size_t ny)
     return t;
 }
 
+/* Settings of the next tissue_system: scalar bond pass only, tensile
+ * strength (0: unbreakable). */
+static int g_no_simd;
+static double g_tensile;
+
 static dem_system *tissue_system(const cardem_tissue *v, dem_rest_rule rest)
 {
     /* cell units: um, ms, ng; kn 100 pN/um, ks 50, damping 0.2 */
-    dem_bond_props p = {.kn = 100.0, .ks = 50.0, .beta_n = 0.2, .beta_s = 0.2};
+    dem_bond_props p = {.kn = 100.0, .ks = 50.0, .beta_n = 0.2, .beta_s = 0.2, .tensile_strength = g_tensile};
     dem_system *s = NULL;
     ck_assert_int_eq(dem_from_tissue(v, 1.06e-3 * 16.0, &p, rest, &s), CARDEM_OK);
+    s->no_simd = g_no_simd;
     return s;
 }
 
@@ -827,6 +833,107 @@ START_TEST(split_independent)
         dem_free(s);
     }
     dem_free(ref);
+    cdm_tissue_free(t);
+}
+END_TEST
+
+static int same_state(const dem_system *a, const dem_system *b)
+{
+    return memcmp(a->x, b->x, a->n_bodies * sizeof(double)) == 0 &&
+           memcmp(a->y, b->y, a->n_bodies * sizeof(double)) == 0 &&
+           memcmp(a->vx, b->vx, a->n_bodies * sizeof(double)) == 0 &&
+           memcmp(a->vy, b->vy, a->n_bodies * sizeof(double)) == 0 &&
+           memcmp(a->omega, b->omega, a->n_bodies * sizeof(double)) == 0 &&
+           memcmp(a->torque, b->torque, a->n_bodies * sizeof(double)) == 0 &&
+           memcmp(a->us, b->us, a->n_bonds * sizeof(double)) == 0 &&
+           memcmp(a->bstate, b->bstate, a->n_bonds) == 0;
+}
+
+START_TEST(simd_same_bits)
+{
+    /* The vector bond pass (8 bonds per AVX-512 vector where the CPU has
+     * it) against the scalar one: the same bits, with bonds breaking
+     * during the run, serially and on 2 threads; and per-bond records on
+     * (scalar pass) change nothing. */
+    cdm_tissue *t = small_tissue(14, 9);
+    const cardem_tissue *v = cdm_tissue_view(t);
+    g_tensile = 0.35;
+    g_no_simd = 1;
+    dem_system *ref = tissue_system(v, DEM_REST_AT_SETUP);
+    run_tissue(ref, NULL, 300);
+    report("simd: bonds broken in the run (of)", (double)ref->n_broken, (double)ref->n_bonds);
+    ck_assert(ref->n_broken > 10 && ref->n_broken < ref->n_bonds / 2);
+    for (int c = 0; c < 3; c++) {
+        g_no_simd = 0;
+        dem_system *s = tissue_system(v, DEM_REST_AT_SETUP);
+        if (c == 2)
+            s->records = 1;
+        report("simd: bond-pass vector width", (double)dem_pass_vector_width(s), c == 2 ? 1.0 : 8.0);
+        dem_par par = {.fn = omp_for};
+        run_tissue(s, c == 1 ? &par : NULL, 300);
+        ck_assert_msg(same_state(s, ref), "case %d: vector and scalar bond pass differ", c);
+        dem_free(s);
+    }
+    g_tensile = 0.0;
+    g_no_simd = 0;
+    dem_free(ref);
+    cdm_tissue_free(t);
+}
+END_TEST
+
+START_TEST(unsorted_bonds)
+{
+    /* Bonds not sorted by the body of i (here: reversed, every other one
+     * with i and j swapped) take the owner lists: the same bits for any
+     * split, and the motion of the sorted system up to round-off. */
+    cdm_tissue *t = small_tissue(6, 5);
+    const cardem_tissue *v = cdm_tissue_view(t);
+    dem_system *sorted = tissue_system(v, DEM_REST_AT_SETUP);
+    dem_system *sys[2];
+    for (int c = 0; c < 2; c++) {
+        dem_system *s = dem_create();
+        ck_assert_int_eq(dem_add_props(s, &sorted->props[0]), 0);
+        for (size_t b = 0; b < sorted->n_bodies; b++) {
+            unsigned n = sorted->pstart[b + 1] - sorted->pstart[b];
+            double lxy[18], r[9];
+            for (unsigned q = 0; q < n; q++) {
+                lxy[2 * q] = sorted->lx[sorted->pstart[b] + q];
+                lxy[2 * q + 1] = sorted->ly[sorted->pstart[b] + q];
+                r[q] = sorted->radius[sorted->pstart[b] + q];
+            }
+            ck_assert_int_eq(dem_add_body(s, sorted->x[b], sorted->y[b], sorted->mass[b], sorted->inertia[b], n, lxy, r),
+                             (long)b);
+        }
+        for (size_t k = sorted->n_bonds; k-- > 0;) {
+            int swap = k % 2;
+            ck_assert(dem_add_bond(s, swap ? sorted->bj[k] : sorted->bi[k], swap ? sorted->bi[k] : sorted->bj[k], 0) >= 0);
+        }
+        size_t chunk = 7;
+        dem_par par = {.fn = reverse_chunks, .ctx = &chunk};
+        run_tissue(s, c ? &par : NULL, 300);
+        ck_assert(s->own_k != NULL);
+        ck_assert_int_eq(dem_pass_vector_width(s), 1);
+        sys[c] = s;
+    }
+    ck_assert_msg(same_state(sys[0], sys[1]), "unsorted bonds: split changes the bits");
+    double *x0 = malloc(sorted->n_bodies * sizeof *x0);
+    memcpy(x0, sorted->x, sorted->n_bodies * sizeof *x0);
+    run_tissue(sorted, NULL, 300);
+    ck_assert(sorted->own_k == NULL);
+    double d = 0.0, span = 0.0, moved = 0.0;
+    for (size_t b = 0; b < sorted->n_bodies; b++) {
+        d = fmax(d, fmax(fabs(sys[0]->x[b] - sorted->x[b]), fabs(sys[0]->y[b] - sorted->y[b])));
+        span = fmax(span, fabs(sorted->x[b] - sorted->x[0]));
+        moved = fmax(moved, fabs(sorted->x[b] - x0[b]));
+    }
+    free(x0);
+    report("unsorted bonds: largest motion in x (um)", moved, 0.0);
+    report("unsorted bonds: largest position difference (um)", d, 0.0);
+    ck_assert(moved > 1e-3);
+    ck_assert_msg(d < 1e-12 * span, "unsorted bonds differ by %g um", d);
+    dem_free(sys[0]);
+    dem_free(sys[1]);
+    dem_free(sorted);
     cdm_tissue_free(t);
 }
 END_TEST
@@ -1307,6 +1414,8 @@ int main(void)
     tcase_add_test(tc, bond_breaks_at_strength);
     tcase_add_test(tc, momentum_conserved);
     tcase_add_test(tc, split_independent);
+    tcase_add_test(tc, simd_same_bits);
+    tcase_add_test(tc, unsorted_bonds);
     tcase_add_test(tc, from_tissue);
     tcase_add_test(tc, bad_input);
     tcase_add_test(tc, implicit_damped_bond_order);
