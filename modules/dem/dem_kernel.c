@@ -643,11 +643,14 @@ AVX512_FN void lanes8(pass_env *E, size_t k, double *ta, int implicit)
     __m512d tb = _mm512_maskz_mov_pd(live, _mm512_sub_pd(_mm512_mul_pd(rbx, Fjy), _mm512_mul_pd(rby, Fjx)));
     __m512d tA = _mm512_maskz_mov_pd(live, NEG(_mm512_sub_pd(_mm512_mul_pd(rax, Fjy), _mm512_mul_pd(ray, Fjx))));
     _mm512_storeu_pd(ta, tA);
-    const __m256i i3 = _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21);
+    /* rec[3k ..]: x0 y0 t0 x1 y1 t1 ... x7 y7 t7, three interleaving permutes */
     double *R = s->rec + 3 * k;
-    _mm512_i32scatter_pd(R, i3, Fjx, 8);
-    _mm512_i32scatter_pd(R + 1, i3, Fjy, 8);
-    _mm512_i32scatter_pd(R + 2, i3, tb, 8);
+    const __m512i xy0 = _mm512_setr_epi64(0, 8, 0, 1, 9, 0, 2, 10), t0 = _mm512_setr_epi64(0, 0, 0, 0, 0, 1, 0, 0);
+    const __m512i xy1 = _mm512_setr_epi64(0, 3, 11, 0, 4, 12, 0, 5), t1 = _mm512_setr_epi64(2, 0, 0, 3, 0, 0, 4, 0);
+    const __m512i xy2 = _mm512_setr_epi64(13, 0, 6, 14, 0, 7, 15, 0), t2 = _mm512_setr_epi64(0, 5, 0, 0, 6, 0, 0, 7);
+    _mm512_storeu_pd(R, _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(Fjx, xy0, Fjy), 0x24, t0, tb));
+    _mm512_storeu_pd(R + 8, _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(Fjx, xy1, Fjy), 0x49, t1, tb));
+    _mm512_storeu_pd(R + 16, _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(Fjx, xy2, Fjy), 0x92, t2, tb));
 #undef NEG
 }
 
