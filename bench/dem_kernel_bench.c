@@ -7,9 +7,11 @@
  * static split), interleaved, bond-steps/s of each; and the 1- and
  * 2-thread states compared bit for bit.
  *
- * Usage: dem_kernel_bench [NX NY STEPS REPEATS]   (default 1200 400 40 2)
- * For callgrind: dem_kernel_bench 120 40 20 1 1 (last argument 1: one
- * thread only). Not a test. */
+ * Usage: dem_kernel_bench [NX NY STEPS REPEATS [ONLY1]]   (default 1200
+ * 400 40 2; ONLY1 = 1: one thread only, one system; e.g. under callgrind,
+ * which runs the scalar pass: valgrind has no AVX-512). Each run prints its
+ * wall time and the process CPU time (on a shared machine the CPU time of
+ * a 1-thread run is the steadier number). Not a test. */
 #define _POSIX_C_SOURCE 199309L
 #include <omp.h>
 #include <stdio.h>
@@ -24,6 +26,13 @@ static double now_s(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -93,12 +102,13 @@ int main(int argc, char **argv)
     for (int rep = 0; rep < reps; rep++)
         for (int q = 0; q < (only1 ? 1 : 2); q++) {
             dem_par par = {.fn = omp_for, .ctx = &nth[q]};
-            double t0 = now_s();
+            double t0 = now_s(), c0 = cpu_s();
             for (int n = 0; n < steps; n++)
                 dem_step(s[q], h, &par);
-            double dt = now_s() - t0;
-            printf("threads %d repeat %d: %.3f s, %.4g bond-steps/s, %.2f ns per bond-step\n", nth[q], rep + 1, dt,
-                   (double)s[q]->n_bonds * steps / dt, 1e9 * dt / ((double)s[q]->n_bonds * steps));
+            double dt = now_s() - t0, dc = cpu_s() - c0, bs = (double)s[q]->n_bonds * steps;
+            printf("threads %d repeat %d: %.3f s, %.4g bond-steps/s, %.2f ns per bond-step; process CPU %.3f s, "
+                   "%.2f CPU-ns per bond-step\n",
+                   nth[q], rep + 1, dt, bs / dt, 1e9 * dt / bs, dc, 1e9 * dc / bs);
         }
     if (!only1) {
         int same = memcmp(s[0]->x, s[1]->x, s[0]->n_bodies * sizeof(double)) == 0 &&

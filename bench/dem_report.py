@@ -3,8 +3,8 @@
     dem_report.py compare A.h5 B.h5   /fields/x and /fields/y bit for bit (exit 1 if they differ)
     dem_report.py report LOGS_DIR     the Markdown report from the benchmark's logs
 
-The DEM kernel's own memory accounting (docs/models/dem.md): 84 B per bond,
-44 B per particle, 161 B per body. The dem module adds, resident, per cell:
+The DEM kernel's own memory accounting (docs/models/dem.md): 64 B per bond,
+44 B per particle, 193 B per body. The dem module adds, resident, per cell:
 L_cur, r_cur, d_ref (24 B), flag (1), the graph's offsets (4) and its
 neighbour list (4 B per neighbour), and two fields the host allocates and
 static_grid does not publish, fibre_strain and degree (16); per bond
@@ -20,7 +20,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_report import kv  # noqa: E402
 from tissue_report import run_log as tissue_run_log  # noqa: E402
 
-B_BOND, B_PARTICLE, B_BODY = 84, 44, 161
+B_BOND, B_PARTICLE, B_BODY = 64, 44, 193
 MODULE_PER_CELL = 24 + 1 + 4 + 16  # + 4 B per neighbour
 SCENE_MS = 4000.0  # M.yaml's duration
 

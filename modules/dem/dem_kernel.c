@@ -164,6 +164,8 @@ void dem_free(dem_system *s)
     free(s->ofx);
     free(s->ofy);
     free(s->otq);
+    free(s->minown);
+    free(s->gdone);
     free(s);
 }
 
@@ -361,7 +363,7 @@ long dem_add_bond(dem_system *s, size_t i, size_t j, unsigned type)
     s->bstate[b] = DEM_BOND_INTACT;
     s->breported[b] = 0;
     s->g0[b] = surface_gap(s, i, j);
-    s->us[b] = s->bfn[b] = s->bfs[b] = s->bfx[b] = s->bfy[b] = s->bta[b] = s->btb[b] = 0.0;
+    s->us[b] = 0.0; /* bfn..btb stay untouched (not resident) unless s->records */
     s->n_bonds = b + 1;
     return (long)b;
 }
@@ -460,17 +462,31 @@ enum { PASS_BLOCK = 256 };
 typedef struct {
     dem_system *s;
     const dem_pass_opts *o;
-    double *ta; /* [PASS_BLOCK] torque on the owner of each bond of the block */
+    double *ta, *fjx, *fjy; /* [PASS_BLOCK] torque on the owner, force on j of each bond of the block */
+    /* records: bond k at rb + 3 (k & rmask); fused: a ring of this thread,
+     * and bonds whose j's body is gathered after the pass (defer) also in rec */
+    double *rb;
+    size_t rmask;
+    int fused;
+    uint32_t b0, b1; /* the pass's bodies (fused: j's body gathered in the pass when in [b0, b1) and
+                        every owner of its incoming bonds >= b0) */
     int ctype;  /* dashpot coefficients of the last bond computed: type, 1/m_A + 1/m_B */
     double cim, ccn, ccs;
     size_t broke;
 } pass_env;
 
 /* Bond k (owned by body A): rec[3k..3k+2] and *ta; returns 1 if it broke. */
-static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k, double *ta, int implicit)
+static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k, size_t slot, int implicit)
 {
+    double *ta = E->ta + slot;
+    E->fjx[slot] = E->fjy[slot] = 0.0;
     dem_system *s = E->s;
-    double *R = s->rec + 3 * k;
+    double *R = E->rb + 3 * (k & E->rmask);
+    if (E->fused) {
+        uint32_t Bj = s->pbody[s->bj[k]];
+        if (Bj >= E->b1 || s->minown[Bj] < E->b0)
+            R = s->rec + 3 * k; /* gathered after the pass: the ring slot is never read */
+    }
     if (s->bstate[k] != DEM_BOND_INTACT) {
         R[0] = R[1] = R[2] = *ta = 0.0;
         if (s->records)
@@ -526,8 +542,8 @@ static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k,
     }
     double Fjx = fn * nx + fs * tx, Fjy = fn * ny + fs * ty;
     double tb = rbx * Fjy - rby * Fjx;
-    R[0] = Fjx;
-    R[1] = Fjy;
+    R[0] = E->fjx[slot] = Fjx;
+    R[1] = E->fjy[slot] = Fjy;
     R[2] = tb;
     *ta = -(rax * Fjy - ray * Fjx);
     if (s->records) {
@@ -547,7 +563,7 @@ static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k,
 #define AVX512_FN __attribute__((target("avx512f"), always_inline)) static inline
 
 /* Bonds k .. k+7, one bond type (props[0]), owners from pbody[bi]. */
-AVX512_FN void lanes8(pass_env *E, size_t k, double *ta, int implicit)
+AVX512_FN void lanes8(pass_env *E, size_t k, size_t slot, int implicit)
 {
     dem_system *s = E->s;
     const dem_bond_props *P = &s->props[0];
@@ -558,8 +574,15 @@ AVX512_FN void lanes8(pass_env *E, size_t k, double *ta, int implicit)
     __m256i vj = _mm256_loadu_si256((const __m256i *)(s->bj + k));
     __mmask8 intact = _mm512_cmpeq_epi64_mask(_mm512_cvtepu8_epi64(_mm_loadl_epi64((const __m128i *)(s->bstate + k))),
                                               _mm512_setzero_si512());
-    __m256i vA = _mm256_i32gather_epi32((const int *)s->pbody, vi, 4);
-    __m256i vB = _mm256_i32gather_epi32((const int *)s->pbody, vj, 4);
+    __m256i vA, vB;
+    if (s->ppb) { /* body = particle / ppb, exact: (p + 1/2)/ppb is >= 1/(2 ppb) from an integer */
+        __m512d inv = _mm512_set1_pd(1.0 / (double)s->ppb);
+        vA = _mm512_cvttpd_epi32(_mm512_mul_pd(_mm512_add_pd(_mm512_cvtepi32_pd(vi), half), inv));
+        vB = _mm512_cvttpd_epi32(_mm512_mul_pd(_mm512_add_pd(_mm512_cvtepi32_pd(vj), half), inv));
+    } else {
+        vA = _mm256_i32gather_epi32((const int *)s->pbody, vi, 4);
+        vB = _mm256_i32gather_epi32((const int *)s->pbody, vj, 4);
+    }
     __m512d pix = _mm512_i32gather_pd(vi, s->px, 8), piy = _mm512_i32gather_pd(vi, s->py, 8);
     __m512d ri = _mm512_i32gather_pd(vi, s->radius, 8);
     __m512d dx = _mm512_sub_pd(_mm512_i32gather_pd(vj, s->px, 8), pix);
@@ -642,15 +665,35 @@ AVX512_FN void lanes8(pass_env *E, size_t k, double *ta, int implicit)
     __m512d Fjy = _mm512_maskz_mov_pd(live, _mm512_add_pd(_mm512_mul_pd(fn, ny), _mm512_mul_pd(fs, ty)));
     __m512d tb = _mm512_maskz_mov_pd(live, _mm512_sub_pd(_mm512_mul_pd(rbx, Fjy), _mm512_mul_pd(rby, Fjx)));
     __m512d tA = _mm512_maskz_mov_pd(live, NEG(_mm512_sub_pd(_mm512_mul_pd(rax, Fjy), _mm512_mul_pd(ray, Fjx))));
-    _mm512_storeu_pd(ta, tA);
+    _mm512_storeu_pd(E->ta + slot, tA);
+    _mm512_storeu_pd(E->fjx + slot, Fjx);
+    _mm512_storeu_pd(E->fjy + slot, Fjy);
     /* rec[3k ..]: x0 y0 t0 x1 y1 t1 ... x7 y7 t7, three interleaving permutes */
-    double *R = s->rec + 3 * k;
+    double *R = E->rb + 3 * (k & E->rmask), tmp[24];
+    int wrap = (k & E->rmask) + 8 > E->rmask + 1;
+    __mmask8 defer = 0;
+    if (E->fused) {
+        __m256i mo = _mm256_i32gather_epi32((const int *)s->minown, vB, 4);
+        __m256i d1 = _mm256_or_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32((int)E->b0), mo),
+                                     _mm256_cmpgt_epi32(vB, _mm256_set1_epi32((int)E->b1 - 1)));
+        defer = (__mmask8)_mm256_movemask_ps(_mm256_castsi256_ps(d1));
+    }
+    if (wrap || defer)
+        R = tmp;
     const __m512i xy0 = _mm512_setr_epi64(0, 8, 0, 1, 9, 0, 2, 10), t0 = _mm512_setr_epi64(0, 0, 0, 0, 0, 1, 0, 0);
     const __m512i xy1 = _mm512_setr_epi64(0, 3, 11, 0, 4, 12, 0, 5), t1 = _mm512_setr_epi64(2, 0, 0, 3, 0, 0, 4, 0);
     const __m512i xy2 = _mm512_setr_epi64(13, 0, 6, 14, 0, 7, 15, 0), t2 = _mm512_setr_epi64(0, 5, 0, 0, 6, 0, 0, 7);
     _mm512_storeu_pd(R, _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(Fjx, xy0, Fjy), 0x24, t0, tb));
     _mm512_storeu_pd(R + 8, _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(Fjx, xy1, Fjy), 0x49, t1, tb));
     _mm512_storeu_pd(R + 16, _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(Fjx, xy2, Fjy), 0x92, t2, tb));
+    if (R == tmp)
+        for (int l = 0; l < 8; l++) {
+            size_t kl = k + (size_t)l;
+            double *D = (defer >> l) & 1 ? s->rec + 3 * kl : E->rb + 3 * (kl & E->rmask);
+            D[0] = tmp[3 * l];
+            D[1] = tmp[3 * l + 1];
+            D[2] = tmp[3 * l + 2];
+        }
 #undef NEG
 }
 
@@ -658,18 +701,18 @@ __attribute__((target("avx512f"), noinline)) static void block_avx512_explicit(p
 {
     size_t k = k0;
     for (; k + 8 <= k1; k += 8)
-        lanes8(E, k, E->ta + (k - k0), 0);
+        lanes8(E, k, k - k0, 0);
     for (; k < k1; k++)
-        E->broke += (size_t)bond_one(E, k, E->ta + (k - k0), 0);
+        E->broke += (size_t)bond_one(E, k, k - k0, 0);
 }
 
 __attribute__((target("avx512f"), noinline)) static void block_avx512_implicit(pass_env *E, size_t k0, size_t k1)
 {
     size_t k = k0;
     for (; k + 8 <= k1; k += 8)
-        lanes8(E, k, E->ta + (k - k0), 1);
+        lanes8(E, k, k - k0, 1);
     for (; k < k1; k++)
-        E->broke += (size_t)bond_one(E, k, E->ta + (k - k0), 1);
+        E->broke += (size_t)bond_one(E, k, k - k0, 1);
 }
 
 static int cpu_avx512(void)
@@ -688,7 +731,7 @@ static inline __attribute__((always_inline)) void block_scalar(pass_env *E, size
 {
     const uint32_t *own_k = E->s->own_k;
     for (size_t q = q0; q < q1; q++)
-        E->broke += (size_t)bond_one(E, own_k ? own_k[q] : q, E->ta + (q - q0), implicit);
+        E->broke += (size_t)bond_one(E, own_k ? own_k[q] : q, q - q0, implicit);
 }
 
 __attribute__((noinline)) static void block_scalar_explicit(pass_env *E, size_t q0, size_t q1)
@@ -713,15 +756,69 @@ int dem_pass_vector_width(const dem_system *s)
     return 1;
 }
 
-size_t dem_bond_pass(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o)
+/* The ring of records of a fused pass, one per thread, kept between calls. */
+static _Thread_local double *ring_buf;
+static _Thread_local size_t ring_cap;
+
+/* Body A's sum is complete: fused, gather the bonds whose j it holds from
+ * the ring (when all their owners are in this pass) and kick, as
+ * loop_gather_kick does; else leave it to loop_gather_kick. */
+static inline void pass_flush(pass_env *E, size_t A, double Fx, double Fy, double T, double hh)
+{
+    dem_system *s = E->s;
+    s->ofx[A] = Fx;
+    s->ofy[A] = Fy;
+    s->otq[A] = T;
+    if (!E->fused)
+        return;
+    if (s->minown[A] < E->b0) {
+        s->gdone[A] = 0;
+        return;
+    }
+    for (uint32_t q = s->oth_off[A], qe = s->oth_off[A + 1]; q < qe; q++) {
+        const double *R = E->rb + 3 * (s->oth_k[q] & E->rmask);
+        Fx += R[0];
+        Fy += R[1];
+        T += R[2];
+    }
+    s->fx[A] = Fx;
+    s->fy[A] = Fy;
+    s->torque[A] = T;
+    s->vx[A] += hh * s->fx[A] * s->inv_mx[A];
+    s->vy[A] += hh * s->fy[A] * s->inv_my[A];
+    s->omega[A] += hh * s->torque[A] * s->inv_I[A];
+    s->gdone[A] = 1;
+}
+
+/* fused: the explicit step's pass with the gather and second half kick of
+ * h/2 of every body it can (s->ring_mask set by dem_finalize). */
+static size_t pass_run(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o, int fused)
 {
     if (b0 >= b1)
         return 0;
-    double ta[PASS_BLOCK];
-    pass_env E = {.s = s, .o = o, .ta = ta, .ctype = -1};
+    double ta[PASS_BLOCK], fjx[PASS_BLOCK], fjy[PASS_BLOCK];
+    pass_env E = {.s = s, .o = o, .ta = ta, .fjx = fjx, .fjy = fjy, .ctype = -1, .rb = s->rec,
+                  .rmask = SIZE_MAX, .b0 = (uint32_t)b0, .b1 = (uint32_t)b1};
+    if (fused) {
+        size_t need = 3 * (s->ring_mask + 1);
+        if (ring_cap < need) {
+            double *r = realloc(ring_buf, need * sizeof *r);
+            if (r) {
+                ring_buf = r;
+                ring_cap = need;
+            }
+        }
+        if (ring_cap >= need) {
+            E.fused = 1;
+            E.rb = ring_buf;
+            E.rmask = s->ring_mask;
+        }
+        if (!E.fused) /* no memory for the ring: records in rec, gathered after the pass */
+            memset(s->gdone + b0, 0, b1 - b0);
+    }
+    const double hh = 0.5 * o->h;
     int implicit = o->dq != NULL, vec = dem_pass_vector_width(s) > 1;
-    const uint32_t *own_off = s->own_off, *own_k = s->own_k;
-    const double *rec = s->rec;
+    const uint32_t *own_off = s->own_off;
     size_t A = b0, qe = own_off[b1];
     double Fx = s->ext_fx[A], Fy = s->ext_fy[A], T = s->ext_torque[A];
     for (size_t q0 = own_off[b0]; q0 < qe; q0 += PASS_BLOCK) {
@@ -735,25 +832,20 @@ size_t dem_bond_pass(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o
         /* each owner's sum over its bonds of the block, in bond order */
         for (size_t q = q0; q < q1; q++) {
             while (q >= own_off[A + 1]) {
-                s->ofx[A] = Fx;
-                s->ofy[A] = Fy;
-                s->otq[A] = T;
+                pass_flush(&E, A, Fx, Fy, T, hh);
                 A++;
                 Fx = s->ext_fx[A];
                 Fy = s->ext_fy[A];
                 T = s->ext_torque[A];
             }
-            const double *R = rec + 3 * (own_k ? own_k[q] : q);
-            Fx -= R[0];
-            Fy -= R[1];
+            Fx -= fjx[q - q0];
+            Fy -= fjy[q - q0];
             T += ta[q - q0];
         }
     }
     (void)vec;
     for (;;) {
-        s->ofx[A] = Fx;
-        s->ofy[A] = Fy;
-        s->otq[A] = T;
+        pass_flush(&E, A, Fx, Fy, T, hh);
         if (++A >= b1)
             break;
         Fx = s->ext_fx[A];
@@ -763,11 +855,16 @@ size_t dem_bond_pass(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o
     return E.broke;
 }
 
+size_t dem_bond_pass(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o)
+{
+    return pass_run(s, b0, b1, o, 0);
+}
+
 static void loop_bonds(void *arg, size_t b0, size_t b1)
 {
     loop_ctx *L = arg;
     dem_pass_opts o = {.h = L->h, .may_break = 1};
-    size_t broke = dem_bond_pass(L->s, b0, b1, &o);
+    size_t broke = pass_run(L->s, b0, b1, &o, L->s->ring_mask != 0);
     if (broke)
         atomic_fetch_add_explicit(&L->broke, broke, memory_order_relaxed);
 }
@@ -795,6 +892,8 @@ static void loop_gather_kick(void *arg, size_t b0, size_t b1)
     dem_system *s = L->s;
     double hh = 0.5 * L->h;
     for (size_t b = b0; b < b1; b++) {
+        if (s->ring_mask && s->gdone[b])
+            continue; /* gathered and kicked in the bond pass */
         dem_gather_body(s, b);
         s->vx[b] += hh * s->fx[b] * s->inv_mx[b];
         s->vy[b] += hh * s->fy[b] * s->inv_my[b];
@@ -889,6 +988,37 @@ int dem_finalize(dem_system *s)
             s->own_k[fill[s->pbody[s->bi[k]]]++] = (uint32_t)k;
     }
     free(fill);
+    /* The fused explicit pass: each body's incoming bonds have owners of
+     * lower index (a tissue: bond_cell first < second), so a sweep in body
+     * order can gather a body right after its own bonds, from a ring of the
+     * records of the last `ring` bonds (the largest distance in bond index
+     * from a bond to the end of its j's own bonds, plus a block). */
+    s->minown = malloc((nb ? nb : 1) * sizeof *s->minown);
+    s->gdone = calloc(nb ? nb : 1, 1);
+    if (!s->minown || !s->gdone)
+        return CARDEM_ENOMEM;
+    int fuse = sorted && nb < ((size_t)1 << 31);
+    size_t span = 0;
+    for (size_t b = 0; b < nb; b++)
+        s->minown[b] = (uint32_t)nb; /* no incoming bond */
+    for (size_t k = 0; k < nk; k++) {
+        uint32_t A = s->pbody[s->bi[k]], B = s->pbody[s->bj[k]];
+        if (A >= B)
+            fuse = 0;
+        if (A < s->minown[B])
+            s->minown[B] = A;
+        if (B < nb && s->own_off[B + 1] > k && s->own_off[B + 1] - k > span)
+            span = s->own_off[B + 1] - k;
+    }
+    size_t ring = 8;
+    while (ring < span + PASS_BLOCK)
+        ring *= 2;
+    s->ring_mask = fuse && ring <= ((size_t)1 << 17) ? ring - 1 : 0;
+    /* every body of the same number of particles, in order: body = particle / ppb */
+    s->ppb = nb ? s->pstart[1] - s->pstart[0] : 0;
+    for (size_t b = 0; b < nb && s->ppb; b++)
+        if (s->pstart[b] != b * s->ppb || s->pstart[b + 1] != (b + 1) * s->ppb)
+            s->ppb = 0;
     s->finalized = 1;
     evaluate(s, 0.0, NULL);
     return CARDEM_OK;

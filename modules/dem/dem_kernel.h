@@ -113,7 +113,7 @@ typedef struct dem_system {
     uint8_t *breported;         /**< broken and already reported */
     double *g0;                 /**< rest surface gap (um) */
     double *us;                 /**< accumulated shear displacement (um) */
-    /* per-bond force records, written only while `records` is set: */
+    /* per-bond force records, written (and valid) only by evaluations while `records` is set: */
     double *bfn, *bfs;          /**< last normal and shear force on j (pN, + along n, t) */
     double *bfx, *bfy;          /**< last force on j (pN) */
     double *bta, *btb;          /**< last torque on body A, on body B (pN um) */
@@ -135,6 +135,17 @@ typedef struct dem_system {
     int records;                /**< nonzero: the bond pass also writes bfn, bfs, bfx, bfy, bta, btb
                                      (off by default; the step does not need them) */
     int no_simd;                /**< nonzero: the bond pass in scalar code only (same bits) */
+    /* The explicit step's fused pass (dem_finalize sets it up when every
+     * bond's owner has a lower index than j's body and bonds are sorted by
+     * owner, as a tissue's are): each body is gathered and kicked right
+     * after its own bonds, from a per-thread ring of the last records, when
+     * all its incoming bonds' owners are in the same pass range; the others
+     * in the gather loop, from rec. Same bits either way. */
+    uint32_t *minown;           /**< [n_bodies] lowest owner of a bond whose j is on b (n_bodies: none) */
+    uint8_t *gdone;             /**< [n_bodies] gathered in the last fused pass */
+    size_t ring_mask;           /**< ring size - 1 (a power of 2); 0: not fused (may be set to 0) */
+    uint32_t ppb;               /**< particles per body when all bodies have the same number (then
+                                     body = particle / ppb); 0 otherwise */
     int finalized;
     size_t n_broken;            /**< broken bonds so far */
     size_t n_reported;          /**< of which reported by dem_take_broken */

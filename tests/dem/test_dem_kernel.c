@@ -793,7 +793,7 @@ static cdm_tissue *small_tissue(size_t nx, size_t ny)
 
 /* Settings of the next tissue_system: scalar bond pass only, tensile
  * strength (0: unbreakable). */
-static int g_no_simd;
+static int g_no_simd, g_no_fuse;
 static double g_tensile;
 
 static dem_system *tissue_system(const cardem_tissue *v, dem_rest_rule rest)
@@ -810,6 +810,8 @@ static void run_tissue(dem_system *s, const dem_par *par, int steps)
 {
     random_velocities(s, 1e-2, 11);
     ck_assert_int_eq(dem_finalize(s), 0);
+    if (g_no_fuse)
+        s->ring_mask = 0; /* every body gathered in the gather loop */
     double h = 0.3 * dem_critical_step(s).dt;
     for (int n = 0; n < steps; n++)
         dem_step(s, h, par);
@@ -853,8 +855,9 @@ START_TEST(simd_same_bits)
 {
     /* The vector bond pass (8 bonds per AVX-512 vector where the CPU has
      * it) against the scalar one: the same bits, with bonds breaking
-     * during the run, serially and on 2 threads; and per-bond records on
-     * (scalar pass) change nothing. */
+     * during the run, serially and on 2 threads; per-bond records on
+     * (scalar pass) change nothing; nor does the gather outside the pass
+     * (not fused), serially and in reversed chunks of 5 bodies. */
     cdm_tissue *t = small_tissue(14, 9);
     const cardem_tissue *v = cdm_tissue_view(t);
     g_tensile = 0.35;
@@ -863,19 +866,23 @@ START_TEST(simd_same_bits)
     run_tissue(ref, NULL, 300);
     report("simd: bonds broken in the run (of)", (double)ref->n_broken, (double)ref->n_bonds);
     ck_assert(ref->n_broken > 10 && ref->n_broken < ref->n_bonds / 2);
-    for (int c = 0; c < 3; c++) {
+    ck_assert(ref->ring_mask != 0);
+    for (int c = 0; c < 5; c++) {
         g_no_simd = 0;
+        g_no_fuse = c >= 3;
         dem_system *s = tissue_system(v, DEM_REST_AT_SETUP);
         if (c == 2)
             s->records = 1;
         report("simd: bond-pass vector width", (double)dem_pass_vector_width(s), c == 2 ? 1.0 : 8.0);
-        dem_par par = {.fn = omp_for};
-        run_tissue(s, c == 1 ? &par : NULL, 300);
+        size_t chunk = 5;
+        dem_par par = {.fn = omp_for}, rev = {.fn = reverse_chunks, .ctx = &chunk};
+        run_tissue(s, c == 1 ? &par : c == 4 ? &rev : NULL, 300);
+        ck_assert(c >= 3 ? s->ring_mask == 0 : s->ring_mask != 0);
         ck_assert_msg(same_state(s, ref), "case %d: vector and scalar bond pass differ", c);
         dem_free(s);
     }
     g_tensile = 0.0;
-    g_no_simd = 0;
+    g_no_simd = g_no_fuse = 0;
     dem_free(ref);
     cdm_tissue_free(t);
 }
