@@ -562,6 +562,39 @@ static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k,
 #define DEM_AVX512 1
 #define AVX512_FN __attribute__((target("avx512f"), always_inline)) static inline
 
+/* base[idx] for 8 lanes: a gather, or - when every idx is within 8 of
+ * lo = idx of lane 0 and base[lo .. lo+7] lies inside the array (n) - one
+ * load and a permute (bonds sorted by owner: the 8 bonds' particles i and
+ * bodies A lie close together). The same values either way. */
+typedef struct {
+    __m256i idx;
+    __m512i perm;
+    size_t lo;
+    int win; /* 0: gather */
+} win8;
+
+AVX512_FN win8 win_make(__m256i idx, size_t n)
+{
+    win8 w = {.idx = idx, .win = 0};
+    int lo = _mm256_cvtsi256_si32(idx);
+    __m256i d = _mm256_sub_epi32(idx, _mm256_set1_epi32(lo));
+    __m256i bad = _mm256_or_si256(_mm256_cmpgt_epi32(d, _mm256_set1_epi32(7)),
+                                  _mm256_cmpgt_epi32(_mm256_setzero_si256(), d));
+    if (_mm256_testz_si256(bad, bad) && (size_t)lo + 8 <= n) {
+        w.perm = _mm512_cvtepi32_epi64(d);
+        w.lo = (size_t)lo;
+        w.win = 1;
+    }
+    return w;
+}
+
+AVX512_FN __m512d win_get(const win8 *w, const double *base)
+{
+    if (w->win)
+        return _mm512_permutexvar_pd(w->perm, _mm512_loadu_pd(base + w->lo));
+    return _mm512_i32gather_pd(w->idx, base, 8);
+}
+
 /* Bonds k .. k+7, one bond type (props[0]), owners from pbody[bi]. */
 AVX512_FN void lanes8(pass_env *E, size_t k, size_t slot, int implicit)
 {
@@ -583,8 +616,9 @@ AVX512_FN void lanes8(pass_env *E, size_t k, size_t slot, int implicit)
         vA = _mm256_i32gather_epi32((const int *)s->pbody, vi, 4);
         vB = _mm256_i32gather_epi32((const int *)s->pbody, vj, 4);
     }
-    __m512d pix = _mm512_i32gather_pd(vi, s->px, 8), piy = _mm512_i32gather_pd(vi, s->py, 8);
-    __m512d ri = _mm512_i32gather_pd(vi, s->radius, 8);
+    win8 wi = win_make(vi, s->n_particles), wa = win_make(vA, s->n_bodies);
+    __m512d pix = win_get(&wi, s->px), piy = win_get(&wi, s->py);
+    __m512d ri = win_get(&wi, s->radius);
     __m512d dx = _mm512_sub_pd(_mm512_i32gather_pd(vj, s->px, 8), pix);
     __m512d dy = _mm512_sub_pd(_mm512_i32gather_pd(vj, s->py, 8), piy);
     __m512d d = _mm512_sqrt_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)));
@@ -594,15 +628,15 @@ AVX512_FN void lanes8(pass_env *E, size_t k, size_t slot, int implicit)
     __m512d g = _mm512_sub_pd(_mm512_sub_pd(d, ri), _mm512_i32gather_pd(vj, s->radius, 8));
     __m512d li = _mm512_add_pd(ri, _mm512_mul_pd(half, g));
     __m512d cx = _mm512_add_pd(pix, _mm512_mul_pd(li, nx)), cy = _mm512_add_pd(piy, _mm512_mul_pd(li, ny));
-    __m512d rax = _mm512_sub_pd(cx, _mm512_i32gather_pd(vA, s->x, 8));
-    __m512d ray = _mm512_sub_pd(cy, _mm512_i32gather_pd(vA, s->y, 8));
+    __m512d rax = _mm512_sub_pd(cx, win_get(&wa, s->x));
+    __m512d ray = _mm512_sub_pd(cy, win_get(&wa, s->y));
     __m512d rbx = _mm512_sub_pd(cx, _mm512_i32gather_pd(vB, s->x, 8));
     __m512d rby = _mm512_sub_pd(cy, _mm512_i32gather_pd(vB, s->y, 8));
-    __m512d wA = _mm512_i32gather_pd(vA, s->omega, 8), wB = _mm512_i32gather_pd(vB, s->omega, 8);
+    __m512d wA = win_get(&wa, s->omega), wB = _mm512_i32gather_pd(vB, s->omega, 8);
     __m512d vrx = _mm512_sub_pd(_mm512_sub_pd(_mm512_i32gather_pd(vB, s->vx, 8), _mm512_mul_pd(wB, rby)),
-                                _mm512_sub_pd(_mm512_i32gather_pd(vA, s->vx, 8), _mm512_mul_pd(wA, ray)));
+                                _mm512_sub_pd(win_get(&wa, s->vx), _mm512_mul_pd(wA, ray)));
     __m512d vry = _mm512_sub_pd(_mm512_add_pd(_mm512_i32gather_pd(vB, s->vy, 8), _mm512_mul_pd(wB, rbx)),
-                                _mm512_add_pd(_mm512_i32gather_pd(vA, s->vy, 8), _mm512_mul_pd(wA, rax)));
+                                _mm512_add_pd(win_get(&wa, s->vy), _mm512_mul_pd(wA, rax)));
     __m512d vn = _mm512_add_pd(_mm512_mul_pd(vrx, nx), _mm512_mul_pd(vry, ny));
     __m512d vt = _mm512_add_pd(_mm512_mul_pd(vrx, tx), _mm512_mul_pd(vry, ty));
     __m512d u;
@@ -636,7 +670,7 @@ AVX512_FN void lanes8(pass_env *E, size_t k, size_t slot, int implicit)
         }
     }
     if (P->beta_n > 0.0 || P->beta_s > 0.0) {
-        __m512d im = _mm512_add_pd(_mm512_i32gather_pd(vA, s->inv_mc, 8), _mm512_i32gather_pd(vB, s->inv_mc, 8));
+        __m512d im = _mm512_add_pd(win_get(&wa, s->inv_mc), _mm512_i32gather_pd(vB, s->inv_mc, 8));
         __mmask8 pos = _mm512_cmp_pd_mask(im, zero, _CMP_GT_OQ) & live;
         __m512d cn, cs;
         if (E->ctype == 0 && (pos & ~_mm512_cmp_pd_mask(im, _mm512_set1_pd(E->cim), _CMP_EQ_OQ)) == 0) {
@@ -673,9 +707,13 @@ AVX512_FN void lanes8(pass_env *E, size_t k, size_t slot, int implicit)
     int wrap = (k & E->rmask) + 8 > E->rmask + 1;
     __mmask8 defer = 0;
     if (E->fused) {
-        __m256i mo = _mm256_i32gather_epi32((const int *)s->minown, vB, 4);
-        __m256i d1 = _mm256_or_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32((int)E->b0), mo),
-                                     _mm256_cmpgt_epi32(vB, _mm256_set1_epi32((int)E->b1 - 1)));
+        /* j's body gathered after the pass: beyond the range, or with an owner
+         * below it (possible only within maxlag of its start: B > A >= A of lane 0) */
+        __m256i d1 = _mm256_cmpgt_epi32(vB, _mm256_set1_epi32((int)E->b1 - 1));
+        if ((size_t)(uint32_t)_mm256_cvtsi256_si32(vA) < (size_t)E->b0 + s->maxlag) {
+            __m256i mo = _mm256_i32gather_epi32((const int *)s->minown, vB, 4);
+            d1 = _mm256_or_si256(d1, _mm256_cmpgt_epi32(_mm256_set1_epi32((int)E->b0), mo));
+        }
         defer = (__mmask8)_mm256_movemask_ps(_mm256_castsi256_ps(d1));
     }
     if (wrap || defer)
@@ -1007,6 +1045,8 @@ int dem_finalize(dem_system *s)
             fuse = 0;
         if (A < s->minown[B])
             s->minown[B] = A;
+        if (A < B && B - A > s->maxlag)
+            s->maxlag = B - A;
         if (B < nb && s->own_off[B + 1] > k && s->own_off[B + 1] - k > span)
             span = s->own_off[B + 1] - k;
     }

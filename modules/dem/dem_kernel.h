@@ -143,6 +143,7 @@ typedef struct dem_system {
      * in the gather loop, from rec. Same bits either way. */
     uint32_t *minown;           /**< [n_bodies] lowest owner of a bond whose j is on b (n_bodies: none) */
     uint8_t *gdone;             /**< [n_bodies] gathered in the last fused pass */
+    size_t maxlag;              /**< largest body of j minus body of i over the bonds */
     size_t ring_mask;           /**< ring size - 1 (a power of 2); 0: not fused (may be set to 0) */
     uint32_t ppb;               /**< particles per body when all bodies have the same number (then
                                      body = particle / ppb); 0 otherwise */
