@@ -21,8 +21,9 @@ set_target_properties(membw mathbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAK
 add_custom_target(bench DEPENDS membw mathbench cardem courtemanche1998 colman2013)
 
 # dem_kernel_bench: the DEM kernel alone on M.yaml's tissue (1 and 2
-# threads, bond-steps/s; bench/README.md).
-add_executable(dem_kernel_bench EXCLUDE_FROM_ALL dem_kernel_bench.c)
+# threads, bond-steps/s; bench/README.md). Built by default: ctest
+# dem_bench_kernel_quick runs it through run_bond_kernel_bench.sh --quick.
+add_executable(dem_kernel_bench dem_kernel_bench.c)
 target_include_directories(dem_kernel_bench PRIVATE ${PROJECT_SOURCE_DIR}/core ${PROJECT_SOURCE_DIR}/modules/dem)
 target_link_libraries(dem_kernel_bench PRIVATE cardem_dem_kernel cardem_core OpenMP::OpenMP_C)
 set_target_properties(dem_kernel_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

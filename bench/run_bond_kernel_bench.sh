@@ -9,18 +9,21 @@
 #
 #   bench/run_bond_kernel_bench.sh [--repeats R] [--steps N] [--lammps-steps N]
 #                                  [--cells-x NX --cells-y NY] [--baseline EXE]
-#                                  [--no-lammps] [--quick]
+#                                  [--no-lammps] [--no-build] [--quick]
 #
 #   --repeats R       rounds (default 2)
 #   --steps N         DEM steps per kernel run (default 40)
 #   --lammps-steps N  LAMMPS steps per run (default 200)
 #   --quick           120 x 40 cells, 20 steps, 1 round, 20 LAMMPS steps
+#                     (ctest dem_bench_kernel_quick runs --quick --no-lammps
+#                     --no-build, so that the script cannot rot)
+#   --no-build        use build/bench/dem_kernel_bench as it is
 #
 # Prints one line per run and a summary: medians of bond-steps/s and the
 # ratio kernel / LAMMPS (loop time) on 1 thread / rank and on 2. Build
 # directory: $CARDEM_BUILD, else <source>/build (the bench target is built).
 set -euo pipefail
-R=2 STEPS=40 LSTEPS=200 NX=1200 NY=400 BASE= LAMMPS=1
+R=2 STEPS=40 LSTEPS=200 NX=1200 NY=400 BASE= LAMMPS=1 BUILD_IT=1
 while [ $# -gt 0 ]; do
     case "$1" in
     --repeats) R=$2; shift 2 ;;
@@ -30,6 +33,7 @@ while [ $# -gt 0 ]; do
     --cells-y) NY=$2; shift 2 ;;
     --baseline) BASE=$2; shift 2 ;;
     --no-lammps) LAMMPS=0; shift ;;
+    --no-build) BUILD_IT=0; shift ;;
     --quick) NX=120 NY=40 STEPS=20 R=1 LSTEPS=20; shift ;;
     -h | --help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
     *) echo "run_bond_kernel_bench.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
@@ -39,7 +43,7 @@ SRC=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BUILD=${CARDEM_BUILD:-$SRC/build}
 # shellcheck source=bench/bench_lib.sh
 . "$SRC/bench/bench_lib.sh"
-cmake --build "$BUILD" --target dem_kernel_bench >/dev/null
+[ "$BUILD_IT" = 0 ] || cmake --build "$BUILD" --target dem_kernel_bench >/dev/null
 KB=$BUILD/bench/dem_kernel_bench
 LOG=$(mktemp -d)
 trap 'rm -rf "$LOG"' EXIT
