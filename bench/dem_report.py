@@ -3,8 +3,9 @@
     dem_report.py compare A.h5 B.h5   /fields/x and /fields/y bit for bit (exit 1 if they differ)
     dem_report.py report LOGS_DIR     the Markdown report from the benchmark's logs
 
-The DEM kernel's own memory accounting (docs/models/dem.md): 64 B per bond,
-44 B per particle, 193 B per body. The dem module adds, resident, per cell:
+The DEM kernel's own memory accounting (docs/models/dem.md): 40 B per bond
+(explicit scheme, fused pass; 64 with the implicit one), 44 B per particle,
+193 B per body. The dem module adds, resident, per cell:
 L_cur, r_cur, d_ref (24 B), flag (1), the graph's offsets (4) and its
 neighbour list (4 B per neighbour), and two fields the host allocates and
 static_grid does not publish, fibre_strain and degree (16); per bond
@@ -20,12 +21,12 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_report import kv  # noqa: E402
 from tissue_report import run_log as tissue_run_log  # noqa: E402
 
-B_BOND, B_PARTICLE, B_BODY = 64, 44, 193
+B_BOND, B_PARTICLE, B_BODY = 40, 44, 193  # explicit, fused pass: rec (24 B per bond) stays zero pages
 MODULE_PER_CELL = 24 + 1 + 4 + 16  # + 4 B per neighbour
 SCENE_MS = 4000.0  # M.yaml's duration
 
 MODULE_LINE = re.compile(r"cardem: (\S+:\S+): ([0-9.eE+-]+) s in step, ([0-9.eE+-]+) ns per cell-step")
-DEM_LINE = re.compile(r"DEM: (\d+) clumps, (\d+) bonds;.*critical step ([0-9.eE+-]+) ms \((\w+), cell (\d+)\), "
+DEM_LINE = re.compile(r"DEM: (\d+) clumps, (\d+) bonds;.*critical step ([0-9.eE+-]+) ms \((\w+), cell (\d+)\), (?:\w+ )?"
                       r"DEM step ([0-9.eE+-]+) ms, every (\d+) electrical step")
 
 
@@ -278,7 +279,7 @@ def report(logs):
       f"8 B per bond, stays zero pages while no bond breaks): {(kern + modb)/1e6:.1f} MB in all.")
     P()
     P("| difference dem - static_grid, 1 thread | MB | B per cell | B per bond (all of it) | "
-      "B per bond beyond 44 B/particle + 161 B/body + module | measured - expected MB |")
+      f"B per bond beyond {B_PARTICLE} B/particle + {B_BODY} B/body + module | measured - expected MB |")
     P("|---|---:|---:|---:|---:|---:|")
     diffs = {}
     if ("static", 1) in rows:
