@@ -156,6 +156,16 @@ void dem_free(dem_system *s)
     free(s->props);
     free(s->boff);
     free(s->bref);
+    free(s->own_off);
+    free(s->own_k);
+    free(s->oth_off);
+    free(s->oth_k);
+    free(s->rec);
+    free(s->ofx);
+    free(s->ofy);
+    free(s->otq);
+    free(s->minown);
+    free(s->gdone);
     free(s);
 }
 
@@ -353,7 +363,7 @@ long dem_add_bond(dem_system *s, size_t i, size_t j, unsigned type)
     s->bstate[b] = DEM_BOND_INTACT;
     s->breported[b] = 0;
     s->g0[b] = surface_gap(s, i, j);
-    s->us[b] = s->bfn[b] = s->bfs[b] = s->bfx[b] = s->bfy[b] = s->bta[b] = s->btb[b] = 0.0;
+    s->us[b] = 0.0; /* bfn..btb stay untouched (not resident) unless s->records */
     s->n_bonds = b + 1;
     return (long)b;
 }
@@ -432,54 +442,481 @@ static void loop_kick_drift(void *arg, size_t b0, size_t b1)
     }
 }
 
-/* Bond forces from the new positions and the half-step velocities; each
- * bond writes only its own record. */
-static void loop_bonds(void *arg, size_t k0, size_t k1)
+/* The bond pass (dem_bond_pass): body A computes the bonds it owns, in
+ * increasing order, in blocks: first each bond of the block alone (its
+ * force on j and torque on B into rec, its torque on A into a buffer),
+ * then each body's sum over its bonds of the block in bond order. The
+ * expressions are dem_bond_geometry's and the dashpot's c = 2 beta
+ * sqrt(m_c k) as written there, so each bond's force has the same bits
+ * however the bodies are split, and the sums the same order. The dashpot
+ * coefficients are kept from the previous bond while its type and
+ * 1/m_A + 1/m_B are the same (a tissue of equal cells: one sqrt pair per
+ * pass, not two per bond); the same expression gives the same bits.
+ * `implicit` is a constant at each call site, so each scheme gets its own
+ * loop. With one bond type, bonds sorted by owner and no records, 8 bonds
+ * at a time in AVX-512 vectors where the CPU has it (pass_block_avx512):
+ * the same operations in the same order lane by lane (no FMA: ISO C's
+ * -ffp-contract=off and plain mul/add intrinsics), so the same bits. */
+enum { PASS_BLOCK = 256 };
+
+typedef struct {
+    dem_system *s;
+    const dem_pass_opts *o;
+    double *ta, *fjx, *fjy; /* [PASS_BLOCK] torque on the owner, force on j of each bond of the block */
+    /* records: bond k at rb + 3 (k & rmask); fused: a ring of this thread,
+     * and bonds whose j's body is gathered after the pass (defer) also in rec */
+    double *rb;
+    size_t rmask;
+    int fused;
+    uint32_t b0, b1; /* the pass's bodies (fused: j's body gathered in the pass when in [b0, b1) and
+                        every owner of its incoming bonds >= b0) */
+    int ctype;  /* dashpot coefficients of the last bond computed: type, 1/m_A + 1/m_B */
+    double cim, ccn, ccs;
+    size_t broke;
+} pass_env;
+
+/* Bond k (owned by body A): rec[3k..3k+2] and *ta; returns 1 if it broke. */
+static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k, size_t slot, int implicit)
+{
+    double *ta = E->ta + slot;
+    E->fjx[slot] = E->fjy[slot] = 0.0;
+    dem_system *s = E->s;
+    double *R = E->rb + 3 * (k & E->rmask);
+    if (E->fused) {
+        uint32_t Bj = s->pbody[s->bj[k]];
+        if (Bj >= E->b1 || s->minown[Bj] < E->b0)
+            R = s->rec + 3 * k; /* gathered after the pass: the ring slot is never read */
+    }
+    if (s->bstate[k] != DEM_BOND_INTACT) {
+        R[0] = R[1] = R[2] = *ta = 0.0;
+        if (s->records)
+            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
+        return 0;
+    }
+    const uint32_t i = s->bi[k], j = s->bj[k], A = s->pbody[i], B = s->pbody[j];
+    const dem_bond_props *P = &s->props[s->btype[k]];
+    const double pix = s->px[i], piy = s->py[i], ri = s->radius[i];
+    double dx = s->px[j] - pix, dy = s->py[j] - piy, d = __builtin_sqrt(dx * dx + dy * dy);
+    double nx = 1.0, ny = 0.0;
+    if (d > 0.0) {
+        nx = dx / d;
+        ny = dy / d;
+    }
+    const double tx = -ny, ty = nx, g = d - ri - s->radius[j];
+    double li = ri + 0.5 * g, cx = pix + li * nx, cy = piy + li * ny;
+    double rax = cx - s->x[A], ray = cy - s->y[A], rbx = cx - s->x[B], rby = cy - s->y[B];
+    double vrx = (s->vx[B] - s->omega[B] * rby) - (s->vx[A] - s->omega[A] * ray);
+    double vry = (s->vy[B] + s->omega[B] * rbx) - (s->vy[A] + s->omega[A] * rax);
+    double vn = vrx * nx + vry * ny, vt = vrx * tx + vry * ty;
+    double u;
+    if (implicit) {
+        const double *dA = E->o->dq + 3 * (size_t)A, *dB = E->o->dq + 3 * (size_t)B;
+        double dux = (dB[0] - dB[2] * rby) - (dA[0] - dA[2] * ray);
+        double duy = (dB[1] + dB[2] * rbx) - (dA[1] + dA[2] * rax);
+        u = E->o->us0[k] + dux * tx + duy * ty;
+    } else {
+        u = s->us[k] + vt * E->o->h;
+    }
+    s->us[k] = u;
+    double fn = -P->kn * (g - s->g0[k]), fs = -P->ks * u;
+    if (E->o->may_break && (-fn > P->tensile_strength || fabs(fs) > P->shear_strength)) {
+        s->bstate[k] = DEM_BOND_BROKEN;
+        R[0] = R[1] = R[2] = *ta = 0.0;
+        if (s->records)
+            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
+        return 1;
+    }
+    if (P->beta_n > 0.0 || P->beta_s > 0.0) {
+        double im = s->inv_mc[A] + s->inv_mc[B];
+        if (im > 0.0) {
+            if ((int)s->btype[k] != E->ctype || im != E->cim) {
+                double mc = 1.0 / im;
+                E->ccn = 2.0 * P->beta_n * __builtin_sqrt(mc * P->kn);
+                E->ccs = 2.0 * P->beta_s * __builtin_sqrt(mc * P->ks);
+                E->ctype = s->btype[k];
+                E->cim = im;
+            }
+            fn -= E->ccn * vn;
+            fs -= E->ccs * vt;
+        }
+    }
+    double Fjx = fn * nx + fs * tx, Fjy = fn * ny + fs * ty;
+    double tb = rbx * Fjy - rby * Fjx;
+    R[0] = E->fjx[slot] = Fjx;
+    R[1] = E->fjy[slot] = Fjy;
+    R[2] = tb;
+    *ta = -(rax * Fjy - ray * Fjx);
+    if (s->records) {
+        s->bfn[k] = fn;
+        s->bfs[k] = fs;
+        s->bfx[k] = Fjx;
+        s->bfy[k] = Fjy;
+        s->bta[k] = *ta;
+        s->btb[k] = tb;
+    }
+    return 0;
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define DEM_AVX512 1
+#define AVX512_FN __attribute__((target("avx512f"), always_inline)) static inline
+
+/* base[idx] for 8 lanes: a gather, or - when every idx is within 8 of
+ * lo = idx of lane 0 and base[lo .. lo+7] lies inside the array (n) - one
+ * load and a permute (bonds sorted by owner: the 8 bonds' particles i and
+ * bodies A lie close together). The same values either way. */
+typedef struct {
+    __m256i idx;
+    __m512i perm;
+    size_t lo;
+    int win; /* 0: gather */
+} win8;
+
+AVX512_FN win8 win_make(__m256i idx, size_t n)
+{
+    win8 w = {.idx = idx, .win = 0};
+    int lo = _mm256_cvtsi256_si32(idx);
+    __m256i d = _mm256_sub_epi32(idx, _mm256_set1_epi32(lo));
+    __m256i bad = _mm256_or_si256(_mm256_cmpgt_epi32(d, _mm256_set1_epi32(7)),
+                                  _mm256_cmpgt_epi32(_mm256_setzero_si256(), d));
+    if (_mm256_testz_si256(bad, bad) && (size_t)lo + 8 <= n) {
+        w.perm = _mm512_cvtepi32_epi64(d);
+        w.lo = (size_t)lo;
+        w.win = 1;
+    }
+    return w;
+}
+
+AVX512_FN __m512d win_get(const win8 *w, const double *base)
+{
+    if (w->win)
+        return _mm512_permutexvar_pd(w->perm, _mm512_loadu_pd(base + w->lo));
+    return _mm512_i32gather_pd(w->idx, base, 8);
+}
+
+/* Bonds k .. k+7, one bond type (props[0]), owners from pbody[bi]. */
+AVX512_FN void lanes8(pass_env *E, size_t k, size_t slot, int implicit)
+{
+    dem_system *s = E->s;
+    const dem_bond_props *P = &s->props[0];
+    const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0), half = _mm512_set1_pd(0.5);
+    const __m512i sign = _mm512_set1_epi64((long long)0x8000000000000000ull);
+#define NEG(v) _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(v), sign))
+    __m256i vi = _mm256_loadu_si256((const __m256i *)(s->bi + k));
+    __m256i vj = _mm256_loadu_si256((const __m256i *)(s->bj + k));
+    __mmask8 intact = _mm512_cmpeq_epi64_mask(_mm512_cvtepu8_epi64(_mm_loadl_epi64((const __m128i *)(s->bstate + k))),
+                                              _mm512_setzero_si512());
+    __m256i vA, vB;
+    if (s->ppb) { /* body = particle / ppb, exact: (p + 1/2)/ppb is >= 1/(2 ppb) from an integer */
+        __m512d inv = _mm512_set1_pd(1.0 / (double)s->ppb);
+        vA = _mm512_cvttpd_epi32(_mm512_mul_pd(_mm512_add_pd(_mm512_cvtepi32_pd(vi), half), inv));
+        vB = _mm512_cvttpd_epi32(_mm512_mul_pd(_mm512_add_pd(_mm512_cvtepi32_pd(vj), half), inv));
+    } else {
+        vA = _mm256_i32gather_epi32((const int *)s->pbody, vi, 4);
+        vB = _mm256_i32gather_epi32((const int *)s->pbody, vj, 4);
+    }
+    win8 wi = win_make(vi, s->n_particles), wa = win_make(vA, s->n_bodies);
+    __m512d pix = win_get(&wi, s->px), piy = win_get(&wi, s->py);
+    __m512d ri = win_get(&wi, s->radius);
+    __m512d dx = _mm512_sub_pd(_mm512_i32gather_pd(vj, s->px, 8), pix);
+    __m512d dy = _mm512_sub_pd(_mm512_i32gather_pd(vj, s->py, 8), piy);
+    __m512d d = _mm512_sqrt_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)));
+    __mmask8 dpos = _mm512_cmp_pd_mask(d, zero, _CMP_GT_OQ);
+    __m512d nx = _mm512_mask_div_pd(one, dpos, dx, d), ny = _mm512_maskz_div_pd(dpos, dy, d);
+    __m512d tx = NEG(ny), ty = nx;
+    __m512d g = _mm512_sub_pd(_mm512_sub_pd(d, ri), _mm512_i32gather_pd(vj, s->radius, 8));
+    __m512d li = _mm512_add_pd(ri, _mm512_mul_pd(half, g));
+    __m512d cx = _mm512_add_pd(pix, _mm512_mul_pd(li, nx)), cy = _mm512_add_pd(piy, _mm512_mul_pd(li, ny));
+    __m512d rax = _mm512_sub_pd(cx, win_get(&wa, s->x));
+    __m512d ray = _mm512_sub_pd(cy, win_get(&wa, s->y));
+    __m512d rbx = _mm512_sub_pd(cx, _mm512_i32gather_pd(vB, s->x, 8));
+    __m512d rby = _mm512_sub_pd(cy, _mm512_i32gather_pd(vB, s->y, 8));
+    __m512d wA = win_get(&wa, s->omega), wB = _mm512_i32gather_pd(vB, s->omega, 8);
+    __m512d vrx = _mm512_sub_pd(_mm512_sub_pd(_mm512_i32gather_pd(vB, s->vx, 8), _mm512_mul_pd(wB, rby)),
+                                _mm512_sub_pd(win_get(&wa, s->vx), _mm512_mul_pd(wA, ray)));
+    __m512d vry = _mm512_sub_pd(_mm512_add_pd(_mm512_i32gather_pd(vB, s->vy, 8), _mm512_mul_pd(wB, rbx)),
+                                _mm512_add_pd(win_get(&wa, s->vy), _mm512_mul_pd(wA, rax)));
+    __m512d vn = _mm512_add_pd(_mm512_mul_pd(vrx, nx), _mm512_mul_pd(vry, ny));
+    __m512d vt = _mm512_add_pd(_mm512_mul_pd(vrx, tx), _mm512_mul_pd(vry, ty));
+    __m512d u;
+    if (implicit) {
+        const double *dq = E->o->dq;
+        __m256i a3 = _mm256_add_epi32(_mm256_add_epi32(vA, vA), vA), b3 = _mm256_add_epi32(_mm256_add_epi32(vB, vB), vB);
+        __m512d dA0 = _mm512_i32gather_pd(a3, dq, 8), dA1 = _mm512_i32gather_pd(a3, dq + 1, 8);
+        __m512d dA2 = _mm512_i32gather_pd(a3, dq + 2, 8);
+        __m512d dB0 = _mm512_i32gather_pd(b3, dq, 8), dB1 = _mm512_i32gather_pd(b3, dq + 1, 8);
+        __m512d dB2 = _mm512_i32gather_pd(b3, dq + 2, 8);
+        __m512d dux = _mm512_sub_pd(_mm512_sub_pd(dB0, _mm512_mul_pd(dB2, rby)), _mm512_sub_pd(dA0, _mm512_mul_pd(dA2, ray)));
+        __m512d duy = _mm512_sub_pd(_mm512_add_pd(dB1, _mm512_mul_pd(dB2, rbx)), _mm512_add_pd(dA1, _mm512_mul_pd(dA2, rax)));
+        u = _mm512_add_pd(_mm512_add_pd(_mm512_loadu_pd(E->o->us0 + k), _mm512_mul_pd(dux, tx)), _mm512_mul_pd(duy, ty));
+    } else {
+        u = _mm512_add_pd(_mm512_loadu_pd(s->us + k), _mm512_mul_pd(vt, _mm512_set1_pd(E->o->h)));
+    }
+    _mm512_mask_storeu_pd(s->us + k, intact, u);
+    __m512d fn = _mm512_mul_pd(_mm512_set1_pd(-P->kn), _mm512_sub_pd(g, _mm512_loadu_pd(s->g0 + k)));
+    __m512d fs = _mm512_mul_pd(_mm512_set1_pd(-P->ks), u);
+    __mmask8 live = intact;
+    if (E->o->may_break) {
+        __mmask8 brk = intact & (_mm512_cmp_pd_mask(NEG(fn), _mm512_set1_pd(P->tensile_strength), _CMP_GT_OQ) |
+                                 _mm512_cmp_pd_mask(_mm512_abs_pd(fs), _mm512_set1_pd(P->shear_strength), _CMP_GT_OQ));
+        if (brk) {
+            for (int l = 0; l < 8; l++)
+                if (brk & (1u << l)) {
+                    s->bstate[k + (size_t)l] = DEM_BOND_BROKEN;
+                    E->broke++;
+                }
+            live = (__mmask8)(intact & ~brk);
+        }
+    }
+    if (P->beta_n > 0.0 || P->beta_s > 0.0) {
+        __m512d im = _mm512_add_pd(win_get(&wa, s->inv_mc), _mm512_i32gather_pd(vB, s->inv_mc, 8));
+        __mmask8 pos = _mm512_cmp_pd_mask(im, zero, _CMP_GT_OQ) & live;
+        __m512d cn, cs;
+        if (E->ctype == 0 && (pos & ~_mm512_cmp_pd_mask(im, _mm512_set1_pd(E->cim), _CMP_EQ_OQ)) == 0) {
+            cn = _mm512_set1_pd(E->ccn);
+            cs = _mm512_set1_pd(E->ccs);
+        } else {
+            __m512d mc = _mm512_div_pd(one, im);
+            cn = _mm512_mul_pd(_mm512_set1_pd(2.0 * P->beta_n), _mm512_sqrt_pd(_mm512_mul_pd(mc, _mm512_set1_pd(P->kn))));
+            cs = _mm512_mul_pd(_mm512_set1_pd(2.0 * P->beta_s), _mm512_sqrt_pd(_mm512_mul_pd(mc, _mm512_set1_pd(P->ks))));
+            if (pos) {
+                double imv[8], cnv[8], csv[8];
+                _mm512_storeu_pd(imv, im);
+                _mm512_storeu_pd(cnv, cn);
+                _mm512_storeu_pd(csv, cs);
+                int l = 31 - __builtin_clz((unsigned)pos);
+                E->ctype = 0;
+                E->cim = imv[l];
+                E->ccn = cnv[l];
+                E->ccs = csv[l];
+            }
+        }
+        fn = _mm512_mask_sub_pd(fn, pos, fn, _mm512_mul_pd(cn, vn));
+        fs = _mm512_mask_sub_pd(fs, pos, fs, _mm512_mul_pd(cs, vt));
+    }
+    __m512d Fjx = _mm512_maskz_mov_pd(live, _mm512_add_pd(_mm512_mul_pd(fn, nx), _mm512_mul_pd(fs, tx)));
+    __m512d Fjy = _mm512_maskz_mov_pd(live, _mm512_add_pd(_mm512_mul_pd(fn, ny), _mm512_mul_pd(fs, ty)));
+    __m512d tb = _mm512_maskz_mov_pd(live, _mm512_sub_pd(_mm512_mul_pd(rbx, Fjy), _mm512_mul_pd(rby, Fjx)));
+    __m512d tA = _mm512_maskz_mov_pd(live, NEG(_mm512_sub_pd(_mm512_mul_pd(rax, Fjy), _mm512_mul_pd(ray, Fjx))));
+    _mm512_storeu_pd(E->ta + slot, tA);
+    _mm512_storeu_pd(E->fjx + slot, Fjx);
+    _mm512_storeu_pd(E->fjy + slot, Fjy);
+    /* rec[3k ..]: x0 y0 t0 x1 y1 t1 ... x7 y7 t7, three interleaving permutes */
+    double *R = E->rb + 3 * (k & E->rmask), tmp[24];
+    int wrap = (k & E->rmask) + 8 > E->rmask + 1;
+    __mmask8 defer = 0;
+    if (E->fused) {
+        /* j's body gathered after the pass: beyond the range, or with an owner
+         * below it (possible only within maxlag of its start: B > A >= A of lane 0) */
+        __m256i d1 = _mm256_cmpgt_epi32(vB, _mm256_set1_epi32((int)E->b1 - 1));
+        if ((size_t)(uint32_t)_mm256_cvtsi256_si32(vA) < (size_t)E->b0 + s->maxlag) {
+            __m256i mo = _mm256_i32gather_epi32((const int *)s->minown, vB, 4);
+            d1 = _mm256_or_si256(d1, _mm256_cmpgt_epi32(_mm256_set1_epi32((int)E->b0), mo));
+        }
+        defer = (__mmask8)_mm256_movemask_ps(_mm256_castsi256_ps(d1));
+    }
+    if (wrap || defer)
+        R = tmp;
+    const __m512i xy0 = _mm512_setr_epi64(0, 8, 0, 1, 9, 0, 2, 10), t0 = _mm512_setr_epi64(0, 0, 0, 0, 0, 1, 0, 0);
+    const __m512i xy1 = _mm512_setr_epi64(0, 3, 11, 0, 4, 12, 0, 5), t1 = _mm512_setr_epi64(2, 0, 0, 3, 0, 0, 4, 0);
+    const __m512i xy2 = _mm512_setr_epi64(13, 0, 6, 14, 0, 7, 15, 0), t2 = _mm512_setr_epi64(0, 5, 0, 0, 6, 0, 0, 7);
+    _mm512_storeu_pd(R, _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(Fjx, xy0, Fjy), 0x24, t0, tb));
+    _mm512_storeu_pd(R + 8, _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(Fjx, xy1, Fjy), 0x49, t1, tb));
+    _mm512_storeu_pd(R + 16, _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(Fjx, xy2, Fjy), 0x92, t2, tb));
+    if (R == tmp)
+        for (int l = 0; l < 8; l++) {
+            size_t kl = k + (size_t)l;
+            double *D = (defer >> l) & 1 ? s->rec + 3 * kl : E->rb + 3 * (kl & E->rmask);
+            D[0] = tmp[3 * l];
+            D[1] = tmp[3 * l + 1];
+            D[2] = tmp[3 * l + 2];
+        }
+#undef NEG
+}
+
+__attribute__((target("avx512f"), noinline)) static void block_avx512_explicit(pass_env *E, size_t k0, size_t k1)
+{
+    size_t k = k0;
+    for (; k + 8 <= k1; k += 8)
+        lanes8(E, k, k - k0, 0);
+    for (; k < k1; k++)
+        E->broke += (size_t)bond_one(E, k, k - k0, 0);
+}
+
+__attribute__((target("avx512f"), noinline)) static void block_avx512_implicit(pass_env *E, size_t k0, size_t k1)
+{
+    size_t k = k0;
+    for (; k + 8 <= k1; k += 8)
+        lanes8(E, k, k - k0, 1);
+    for (; k < k1; k++)
+        E->broke += (size_t)bond_one(E, k, k - k0, 1);
+}
+
+static int cpu_avx512(void)
+{
+    static int have = -1;
+    if (have < 0) {
+        __builtin_cpu_init();
+        have = __builtin_cpu_supports("avx512f") ? 1 : 0;
+    }
+    return have;
+}
+#endif
+
+/* Bonds of list positions [q0, q1) alone (k = own_k[q], or q itself). */
+static inline __attribute__((always_inline)) void block_scalar(pass_env *E, size_t q0, size_t q1, int implicit)
+{
+    const uint32_t *own_k = E->s->own_k;
+    for (size_t q = q0; q < q1; q++)
+        E->broke += (size_t)bond_one(E, own_k ? own_k[q] : q, q - q0, implicit);
+}
+
+__attribute__((noinline)) static void block_scalar_explicit(pass_env *E, size_t q0, size_t q1)
+{
+    block_scalar(E, q0, q1, 0);
+}
+
+__attribute__((noinline)) static void block_scalar_implicit(pass_env *E, size_t q0, size_t q1)
+{
+    block_scalar(E, q0, q1, 1);
+}
+
+int dem_pass_vector_width(const dem_system *s)
+{
+#ifdef DEM_AVX512
+    if (!s->no_simd && s->n_props == 1 && !s->own_k && !s->records && s->n_particles < ((size_t)1 << 31) &&
+        3 * s->n_bodies < ((size_t)1 << 31) && cpu_avx512())
+        return 8;
+#else
+    (void)s;
+#endif
+    return 1;
+}
+
+/* The ring of records of a fused pass, one per thread, kept between calls. */
+static _Thread_local double *ring_buf;
+static _Thread_local size_t ring_cap;
+
+/* Body A's sum is complete: fused, gather the bonds whose j it holds from
+ * the ring (when all their owners are in this pass) and kick, as
+ * loop_gather_kick does; else leave it to loop_gather_kick. */
+static inline void pass_flush(pass_env *E, size_t A, double Fx, double Fy, double T, double hh)
+{
+    dem_system *s = E->s;
+    s->ofx[A] = Fx;
+    s->ofy[A] = Fy;
+    s->otq[A] = T;
+    if (!E->fused)
+        return;
+    if (s->minown[A] < E->b0) {
+        s->gdone[A] = 0;
+        return;
+    }
+    for (uint32_t q = s->oth_off[A], qe = s->oth_off[A + 1]; q < qe; q++) {
+        const double *R = E->rb + 3 * (s->oth_k[q] & E->rmask);
+        Fx += R[0];
+        Fy += R[1];
+        T += R[2];
+    }
+    s->fx[A] = Fx;
+    s->fy[A] = Fy;
+    s->torque[A] = T;
+    s->vx[A] += hh * s->fx[A] * s->inv_mx[A];
+    s->vy[A] += hh * s->fy[A] * s->inv_my[A];
+    s->omega[A] += hh * s->torque[A] * s->inv_I[A];
+    s->gdone[A] = 1;
+}
+
+/* fused: the explicit step's pass with the gather and second half kick of
+ * h/2 of every body it can (s->ring_mask set by dem_finalize). */
+static size_t pass_run(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o, int fused)
+{
+    if (b0 >= b1)
+        return 0;
+    double ta[PASS_BLOCK], fjx[PASS_BLOCK], fjy[PASS_BLOCK];
+    pass_env E = {.s = s, .o = o, .ta = ta, .fjx = fjx, .fjy = fjy, .ctype = -1, .rb = s->rec,
+                  .rmask = SIZE_MAX, .b0 = (uint32_t)b0, .b1 = (uint32_t)b1};
+    if (fused) {
+        size_t need = 3 * (s->ring_mask + 1);
+        if (ring_cap < need) {
+            double *r = realloc(ring_buf, need * sizeof *r);
+            if (r) {
+                ring_buf = r;
+                ring_cap = need;
+            }
+        }
+        if (ring_cap >= need) {
+            E.fused = 1;
+            E.rb = ring_buf;
+            E.rmask = s->ring_mask;
+        }
+        if (!E.fused) /* no memory for the ring: records in rec, gathered after the pass */
+            memset(s->gdone + b0, 0, b1 - b0);
+    }
+    const double hh = 0.5 * o->h;
+    int implicit = o->dq != NULL, vec = dem_pass_vector_width(s) > 1;
+    const uint32_t *own_off = s->own_off;
+    size_t A = b0, qe = own_off[b1];
+    double Fx = s->ext_fx[A], Fy = s->ext_fy[A], T = s->ext_torque[A];
+    for (size_t q0 = own_off[b0]; q0 < qe; q0 += PASS_BLOCK) {
+        size_t q1 = q0 + PASS_BLOCK < qe ? q0 + PASS_BLOCK : qe;
+#ifdef DEM_AVX512
+        if (vec)
+            (implicit ? block_avx512_implicit : block_avx512_explicit)(&E, q0, q1);
+        else
+#endif
+            (implicit ? block_scalar_implicit : block_scalar_explicit)(&E, q0, q1);
+        /* each owner's sum over its bonds of the block, in bond order */
+        for (size_t q = q0; q < q1; q++) {
+            while (q >= own_off[A + 1]) {
+                pass_flush(&E, A, Fx, Fy, T, hh);
+                A++;
+                Fx = s->ext_fx[A];
+                Fy = s->ext_fy[A];
+                T = s->ext_torque[A];
+            }
+            Fx -= fjx[q - q0];
+            Fy -= fjy[q - q0];
+            T += ta[q - q0];
+        }
+    }
+    (void)vec;
+    for (;;) {
+        pass_flush(&E, A, Fx, Fy, T, hh);
+        if (++A >= b1)
+            break;
+        Fx = s->ext_fx[A];
+        Fy = s->ext_fy[A];
+        T = s->ext_torque[A];
+    }
+    return E.broke;
+}
+
+size_t dem_bond_pass(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o)
+{
+    return pass_run(s, b0, b1, o, 0);
+}
+
+static void loop_bonds(void *arg, size_t b0, size_t b1)
 {
     loop_ctx *L = arg;
-    dem_system *s = L->s;
-    double h = L->h;
-    for (size_t k = k0; k < k1; k++) {
-        if (s->bstate[k] != DEM_BOND_INTACT) {
-            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
-            continue;
-        }
-        const dem_bond_props *P = &s->props[s->btype[k]];
-        uint32_t A = s->pbody[s->bi[k]], B = s->pbody[s->bj[k]];
-        dem_bond_geom G;
-        dem_bond_geometry(s, k, &G);
-        double nx = G.nx, ny = G.ny, tx = G.tx, ty = G.ty, g = G.g;
-        double rax = G.rax, ray = G.ray, rbx = G.rbx, rby = G.rby;
-        double vrx = (s->vx[B] - s->omega[B] * rby) - (s->vx[A] - s->omega[A] * ray);
-        double vry = (s->vy[B] + s->omega[B] * rbx) - (s->vy[A] + s->omega[A] * rax);
-        double vn = vrx * nx + vry * ny, vt = vrx * tx + vry * ty;
-        double us = s->us[k] + vt * h;
-        s->us[k] = us;
-        double fn = -P->kn * (g - s->g0[k]), fs = -P->ks * us;
-        if (-fn > P->tensile_strength || fabs(fs) > P->shear_strength) {
-            s->bstate[k] = DEM_BOND_BROKEN;
-            s->bfn[k] = s->bfs[k] = s->bfx[k] = s->bfy[k] = s->bta[k] = s->btb[k] = 0.0;
-            atomic_fetch_add_explicit(&L->broke, 1, memory_order_relaxed);
-            continue;
-        }
-        dem_bond_finish(s, k, P, A, B, &G, fn, fs, vn, vt);
-    }
+    dem_pass_opts o = {.h = L->h, .may_break = 1};
+    size_t broke = pass_run(L->s, b0, b1, &o, L->s->ring_mask != 0);
+    if (broke)
+        atomic_fetch_add_explicit(&L->broke, broke, memory_order_relaxed);
 }
 
 void dem_gather_body(dem_system *s, size_t b)
 {
-    double Fx = s->ext_fx[b], Fy = s->ext_fy[b], T = s->ext_torque[b];
-    for (uint32_t q = s->boff[b]; q < s->boff[b + 1]; q++) {
-        uint32_t r = s->bref[q], k = r >> 1;
-        if (r & 1u) {
-            Fx += s->bfx[k];
-            Fy += s->bfy[k];
-            T += s->btb[k];
-        } else {
-            Fx -= s->bfx[k];
-            Fy -= s->bfy[k];
-            T += s->bta[k];
-        }
+    double Fx = s->ofx[b], Fy = s->ofy[b], T = s->otq[b];
+    const double *restrict rec = s->rec;
+    const uint32_t *restrict oth_k = s->oth_k;
+    for (uint32_t q = s->oth_off[b], qe = s->oth_off[b + 1]; q < qe; q++) {
+        const double *R = rec + 3 * (size_t)oth_k[q];
+        Fx += R[0];
+        Fy += R[1];
+        T += R[2];
     }
     s->fx[b] = Fx;
     s->fy[b] = Fy;
@@ -493,6 +930,8 @@ static void loop_gather_kick(void *arg, size_t b0, size_t b1)
     dem_system *s = L->s;
     double hh = 0.5 * L->h;
     for (size_t b = b0; b < b1; b++) {
+        if (s->ring_mask && s->gdone[b])
+            continue; /* gathered and kicked in the bond pass */
         dem_gather_body(s, b);
         s->vx[b] += hh * s->fx[b] * s->inv_mx[b];
         s->vy[b] += hh * s->fy[b] * s->inv_my[b];
@@ -515,7 +954,7 @@ static size_t evaluate(dem_system *s, double h, const dem_par *par)
     loop_ctx L = {.s = s, .h = h};
     atomic_init(&L.broke, 0);
     dem_run(par, s->n_bodies, loop_kick_drift, &L);
-    dem_run(par, s->n_bonds, loop_bonds, &L);
+    dem_run(par, s->n_bodies, loop_bonds, &L);
     dem_run(par, s->n_bodies, loop_gather_kick, &L);
     size_t broke = atomic_load(&L.broke);
     s->n_broken += broke;
@@ -547,6 +986,79 @@ int dem_finalize(dem_system *s)
         s->bref[fill[s->pbody[s->bj[k]]]++] = (uint32_t)(2 * k + 1);
     }
     free(fill);
+    /* The bond pass: owned bonds (i on the body) and the others (j on it). */
+    size_t nk = s->n_bonds;
+    s->own_off = calloc(nb + 1, sizeof *s->own_off);
+    s->oth_off = calloc(nb + 1, sizeof *s->oth_off);
+    s->oth_k = malloc((nk ? nk : 1) * sizeof *s->oth_k);
+    s->rec = calloc(nk ? 3 * nk : 1, sizeof *s->rec);
+    s->ofx = calloc(nb ? nb : 1, sizeof *s->ofx);
+    s->ofy = calloc(nb ? nb : 1, sizeof *s->ofy);
+    s->otq = calloc(nb ? nb : 1, sizeof *s->otq);
+    if (!s->own_off || !s->oth_off || !s->oth_k || !s->rec || !s->ofx || !s->ofy || !s->otq)
+        return CARDEM_ENOMEM;
+    int sorted = 1;
+    for (size_t k = 0; k < nk; k++) {
+        uint32_t A = s->pbody[s->bi[k]];
+        s->own_off[A + 1]++;
+        s->oth_off[s->pbody[s->bj[k]] + 1]++;
+        if (k > 0 && A < s->pbody[s->bi[k - 1]])
+            sorted = 0;
+    }
+    for (size_t b = 0; b < nb; b++) {
+        s->own_off[b + 1] += s->own_off[b];
+        s->oth_off[b + 1] += s->oth_off[b];
+    }
+    fill = malloc((nb + 1) * sizeof *fill);
+    if (!fill)
+        return CARDEM_ENOMEM;
+    memcpy(fill, s->oth_off, (nb + 1) * sizeof *fill);
+    for (size_t k = 0; k < nk; k++)
+        s->oth_k[fill[s->pbody[s->bj[k]]]++] = (uint32_t)k;
+    if (!sorted) {
+        s->own_k = malloc((nk ? nk : 1) * sizeof *s->own_k);
+        if (!s->own_k) {
+            free(fill);
+            return CARDEM_ENOMEM;
+        }
+        memcpy(fill, s->own_off, (nb + 1) * sizeof *fill);
+        for (size_t k = 0; k < nk; k++)
+            s->own_k[fill[s->pbody[s->bi[k]]]++] = (uint32_t)k;
+    }
+    free(fill);
+    /* The fused explicit pass: each body's incoming bonds have owners of
+     * lower index (a tissue: bond_cell first < second), so a sweep in body
+     * order can gather a body right after its own bonds, from a ring of the
+     * records of the last `ring` bonds (the largest distance in bond index
+     * from a bond to the end of its j's own bonds, plus a block). */
+    s->minown = malloc((nb ? nb : 1) * sizeof *s->minown);
+    s->gdone = calloc(nb ? nb : 1, 1);
+    if (!s->minown || !s->gdone)
+        return CARDEM_ENOMEM;
+    int fuse = sorted && nb < ((size_t)1 << 31);
+    size_t span = 0;
+    for (size_t b = 0; b < nb; b++)
+        s->minown[b] = (uint32_t)nb; /* no incoming bond */
+    for (size_t k = 0; k < nk; k++) {
+        uint32_t A = s->pbody[s->bi[k]], B = s->pbody[s->bj[k]];
+        if (A >= B)
+            fuse = 0;
+        if (A < s->minown[B])
+            s->minown[B] = A;
+        if (A < B && B - A > s->maxlag)
+            s->maxlag = B - A;
+        if (B < nb && s->own_off[B + 1] > k && s->own_off[B + 1] - k > span)
+            span = s->own_off[B + 1] - k;
+    }
+    size_t ring = 8;
+    while (ring < span + PASS_BLOCK)
+        ring *= 2;
+    s->ring_mask = fuse && ring <= ((size_t)1 << 17) ? ring - 1 : 0;
+    /* every body of the same number of particles, in order: body = particle / ppb */
+    s->ppb = nb ? s->pstart[1] - s->pstart[0] : 0;
+    for (size_t b = 0; b < nb && s->ppb; b++)
+        if (s->pstart[b] != b * s->ppb || s->pstart[b + 1] != (b + 1) * s->ppb)
+            s->ppb = 0;
     s->finalized = 1;
     evaluate(s, 0.0, NULL);
     return CARDEM_OK;
@@ -644,14 +1156,17 @@ double dem_potential_energy(const dem_system *s)
 void dem_bond_virial(const dem_system *s, double W[4])
 {
     W[0] = W[1] = W[2] = W[3] = 0.0;
+    if (!s->rec)
+        return; /* not finalized: no forces yet */
     for (size_t k = 0; k < s->n_bonds; k++) {
         if (s->bstate[k] != DEM_BOND_INTACT)
             continue;
         double dx = s->px[s->bj[k]] - s->px[s->bi[k]], dy = s->py[s->bj[k]] - s->py[s->bi[k]];
-        W[0] += s->bfx[k] * dx;
-        W[1] += s->bfx[k] * dy;
-        W[2] += s->bfy[k] * dx;
-        W[3] += s->bfy[k] * dy;
+        const double *R = s->rec + 3 * k;
+        W[0] += R[0] * dx;
+        W[1] += R[0] * dy;
+        W[2] += R[1] * dx;
+        W[3] += R[1] * dy;
     }
 }
 
