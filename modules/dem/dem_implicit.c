@@ -36,6 +36,7 @@ struct dem_implicit {
     double *q0[3], *v0[3], *f0[3];
     double *dq, *res, *dlt; /* [ndof], interleaved (x, y, theta) per body */
     double *us0;            /* shear displacements at n */
+    double *px0, *py0;      /* particle positions at n (with the step's shapes): the shear's midpoint */
     double *binv;           /* 9 per body: inverse diagonal blocks (PCG) */
     double *pr, *pz, *pp, *pq; /* PCG vectors */
     double dots[DOT_CHUNKS];
@@ -115,6 +116,8 @@ void dem_implicit_free(dem_implicit *I)
     free(I->res);
     free(I->dlt);
     free(I->us0);
+    free(I->px0);
+    free(I->py0);
     free(I->binv);
     free(I->pr);
     free(I->pz);
@@ -301,6 +304,8 @@ int dem_implicit_create(const dem_system *s, const dem_implicit_opts *o, dem_imp
     bad |= !(I->res = calloc(nd, sizeof(double)));
     bad |= !(I->dlt = calloc(nd, sizeof(double)));
     bad |= !(I->us0 = malloc((s->n_bonds ? s->n_bonds : 1) * sizeof(double)));
+    bad |= !(I->px0 = malloc((s->n_particles ? s->n_particles : 1) * sizeof(double)));
+    bad |= !(I->py0 = malloc((s->n_particles ? s->n_particles : 1) * sizeof(double)));
     if (o->solver != DEM_SOLVE_PCG)
         bad |= !(I->pr = calloc(nd, sizeof(double)));
     if (o->solver == DEM_SOLVE_PCG) {
@@ -404,6 +409,10 @@ static void loop_save(void *arg, size_t b0, size_t b1)
         I->f0[0][b] = s->fx[b];
         I->f0[1][b] = s->fy[b];
         I->f0[2][b] = s->torque[b];
+        for (uint32_t p = s->pstart[b]; p < s->pstart[b + 1]; p++) {
+            I->px0[p] = s->px[p];
+            I->py0[p] = s->py[p];
+        }
     }
 }
 
@@ -481,7 +490,7 @@ static void loop_place(void *arg, size_t b0, size_t b1)
 static void loop_bonds(void *arg, size_t b0, size_t b1)
 {
     ctx_t *C = arg;
-    dem_pass_opts o = {.dq = C->I->dq, .us0 = C->I->us0};
+    dem_pass_opts o = {.dq = C->I->dq, .us0 = C->I->us0, .px0 = C->I->px0, .py0 = C->I->py0};
     dem_bond_pass(C->s, b0, b1, &o);
 }
 

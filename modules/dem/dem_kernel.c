@@ -511,9 +511,32 @@ static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k,
     double u;
     if (implicit) {
         const double *dA = E->o->dq + 3 * (size_t)A, *dB = E->o->dq + 3 * (size_t)B;
-        double dux = (dB[0] - dB[2] * rby) - (dA[0] - dA[2] * ray);
-        double duy = (dB[1] + dB[2] * rbx) - (dA[1] + dA[2] * rax);
-        u = E->o->us0[k] + dux * tx + duy * ty;
+        double Rax = rax, Ray = ray, Rbx = rbx, Rby = rby, Tx = tx, Ty = ty;
+        if (E->o->px0) {
+            /* the contact at the start of the step (particles as they were,
+             * centres X - dq), and the middle of the two: tangent and levers */
+            const double *px0 = E->o->px0, *py0 = E->o->py0;
+            double ex = px0[j] - px0[i], ey = py0[j] - py0[i], e = __builtin_sqrt(ex * ex + ey * ey);
+            double n0x = 1.0, n0y = 0.0;
+            if (e > 0.0) {
+                n0x = ex / e;
+                n0y = ey / e;
+            }
+            double l0 = ri + 0.5 * (e - ri - s->radius[j]);
+            double c0x = px0[i] + l0 * n0x, c0y = py0[i] + l0 * n0y;
+            double mx = tx - n0y, my = ty + n0x, mm = __builtin_sqrt(mx * mx + my * my);
+            if (mm > 0.0) {
+                Tx = mx / mm;
+                Ty = my / mm;
+            }
+            Rax = 0.5 * (rax + c0x - (s->x[A] - dA[0]));
+            Ray = 0.5 * (ray + c0y - (s->y[A] - dA[1]));
+            Rbx = 0.5 * (rbx + c0x - (s->x[B] - dB[0]));
+            Rby = 0.5 * (rby + c0y - (s->y[B] - dB[1]));
+        }
+        double dux = (dB[0] - dB[2] * Rby) - (dA[0] - dA[2] * Ray);
+        double duy = (dB[1] + dB[2] * Rbx) - (dA[1] + dA[2] * Rax);
+        u = E->o->us0[k] + dux * Tx + duy * Ty;
     } else {
         u = s->us[k] + vt * E->o->h;
     }
@@ -855,7 +878,7 @@ static size_t pass_run(dem_system *s, size_t b0, size_t b1, const dem_pass_opts 
             memset(s->gdone + b0, 0, b1 - b0);
     }
     const double hh = 0.5 * o->h;
-    int implicit = o->dq != NULL, vec = dem_pass_vector_width(s) > 1;
+    int implicit = o->dq != NULL, vec = dem_pass_vector_width(s) > 1 && !o->px0;
     const uint32_t *own_off = s->own_off;
     size_t A = b0, qe = own_off[b1];
     double Fx = s->ext_fx[A], Fy = s->ext_fy[A], T = s->ext_torque[A];

@@ -272,6 +272,10 @@ typedef struct {
     const double *dq;  /**< implicit, when non-NULL: u_s = us0 + du . t, du the contact's rigid
                             displacement from the step's body displacements dq[3 body + (x, y, theta)] */
     const double *us0; /**< implicit: shear displacements at the start of the step */
+    const double *px0, *py0; /**< implicit, when non-NULL: particle positions at the start of the step; the
+                                  shear increment then takes the contact's tangent and lever arms at the
+                                  middle of the step (second order; the end's are first order: a drift of
+                                  5 % at 1 ms steps on M_strip, docs/performance.md). Scalar pass only. */
     int may_break;     /**< compare with the strengths and break (explicit) */
 } dem_pass_opts;
 

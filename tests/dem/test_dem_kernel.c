@@ -1232,19 +1232,21 @@ START_TEST(implicit_network_energy)
     /* A network of clumps with shear springs and rotation, undamped, at 5
      * times the explicit critical step. rho_inf 1 (the trapezoidal rule)
      * keeps the energy of a linear system exactly; here the network is
-     * non-linear through its contacts' rotation, and the energy error is
-     * of second order in the amplitude: ten times the velocity, a hundred
-     * times the drift. rho_inf 0.5 removes the energy of the modes the
-     * step does not resolve. */
+     * non-linear through its contacts' rotation, and the energy stays
+     * within 1e-4 at two amplitudes. rho_inf 0.5 removes the energy of the
+     * modes the step does not resolve. */
     cdm_tissue *t = small_tissue(6, 5);
     const cardem_tissue *v = cdm_tissue_view(t);
     double sw1, dr1, sw2, dr2, sw3, dr3;
     network_energy(v, 1.0, 1e-4, &sw1, &dr1);
     network_energy(v, 1.0, 1e-3, &sw2, &dr2);
-    /* measured 7.2e-6 and 5.8e-6 */
+    /* With the shear increment at the step's middle (dem_pass_opts.px0):
+     * measured swing 8.1e-6 / 7.7e-5, drift -6.4e-6 / -5.9e-5 at amplitude
+     * 1e-4 / 1e-3. With the end-of-step tangent and levers the drift at 1e-3
+     * was +5.0e-4 (second order in the amplitude, from that first-order
+     * shear law): the bound below fails it. */
     ck_assert_msg(sw1 < 3e-5 && fabs(dr1) < 2e-5, "energy swing %g, drift %g", sw1, dr1);
-    ck_assert_msg(dr2 / dr1 > 50.0 && dr2 / dr1 < 200.0, "drift ratio %g (%g, %g): not quadratic", dr2 / dr1, dr2,
-                  dr1);
+    ck_assert_msg(sw2 < 3e-4 && fabs(dr2) < 1.5e-4, "amplitude 1e-3: energy swing %g, drift %g", sw2, dr2);
     network_energy(v, 0.5, 1e-4, &sw3, &dr3);
     /* measured: 98 % of the energy gone (swing 0.983) */
     ck_assert_msg(sw3 > 0.5 && dr3 < 0.0, "rho 0.5 kept the energy: swing %g, drift %g", sw3, dr3);
