@@ -306,11 +306,9 @@ int dem_implicit_create(const dem_system *s, const dem_implicit_opts *o, dem_imp
     bad |= !(I->us0 = malloc((s->n_bonds ? s->n_bonds : 1) * sizeof(double)));
     bad |= !(I->px0 = malloc((s->n_particles ? s->n_particles : 1) * sizeof(double)));
     bad |= !(I->py0 = malloc((s->n_particles ? s->n_particles : 1) * sizeof(double)));
-    if (o->solver != DEM_SOLVE_PCG)
-        bad |= !(I->pr = calloc(nd, sizeof(double)));
+    bad |= !(I->pr = calloc(nd, sizeof(double))); /* the right-hand side of every solver */
     if (o->solver == DEM_SOLVE_PCG) {
         bad |= !(I->binv = calloc(9 * nb, sizeof(double)));
-        bad |= !(I->pr = calloc(nd, sizeof(double)));
         bad |= !(I->pz = calloc(nd, sizeof(double)));
         bad |= !(I->pp = calloc(nd, sizeof(double)));
         bad |= !(I->pq = calloc(nd, sizeof(double)));
@@ -422,7 +420,8 @@ static void loop_save_bonds(void *arg, size_t k0, size_t k1)
     memcpy(C->I->us0 + k0, C->s->us + k0, (k1 - k0) * sizeof(double));
 }
 
-/* Restore the start of the step (failure). */
+/* Restore the start of the step (failure, or a retry with a new factor),
+ * particles included. */
 static void loop_restore(void *arg, size_t b0, size_t b1)
 {
     ctx_t *C = arg;
@@ -438,6 +437,10 @@ static void loop_restore(void *arg, size_t b0, size_t b1)
         s->fx[b] = I->f0[0][b];
         s->fy[b] = I->f0[1][b];
         s->torque[b] = I->f0[2][b];
+        for (uint32_t p = s->pstart[b]; p < s->pstart[b + 1]; p++) {
+            s->px[p] = I->px0[p];
+            s->py[p] = I->py0[p];
+        }
     }
 }
 
@@ -668,13 +671,12 @@ static double dot(dem_implicit *I, const dem_par *par, const double *a, const do
 /* Linear solves                                                      */
 /* ---------------------------------------------------------------- */
 
-static int assemble(dem_implicit *I, dem_system *s, double h, const dem_par *par)
+static void assemble(dem_implicit *I, dem_system *s, double h, const dem_par *par)
 {
     double t0 = now_s();
     ctx_t C = {.I = I, .s = s, .h = h};
     run(par, I->nb, loop_assemble, &C);
     I->st.t_assemble_s += now_s() - t0;
-    return CARDEM_OK;
 }
 
 static int factorize(dem_implicit *I, dem_system *s, double h, long index, const dem_par *par)
@@ -737,8 +739,6 @@ static int solve(dem_implicit *I, dem_system *s, double h, long index, const dem
         return CARDEM_OK;
     }
     /* PCG on J with block Jacobi, from zero */
-    (void)s;
-    (void)h;
     size_t n = I->ndof;
     ctx_t C = {.I = I, .s = s, .h = h};
     for (size_t e = 0; e < n; e++) {
@@ -824,33 +824,14 @@ static void loop_break(void *arg, size_t k0, size_t k1)
     }
 }
 
-/* Particles of the restored start of the step. */
-static void loop_place_start(void *arg, size_t b0, size_t b1)
-{
-    ctx_t *C = arg;
-    dem_system *s = C->s;
-    for (size_t b = b0; b < b1; b++) {
-        dem_place_body(s, b);
-    }
-}
-
-static void norms(const dem_implicit *I, const dem_system *s, const double *v, double *vmax)
-{
-    double m = 0.0;
-    for (size_t b = 0; b < I->nb; b++) {
-        (void)s;
-        double x = fabs(v[3 * b]), y = fabs(v[3 * b + 1]), t = fabs(v[3 * b + 2]) * I->o.lever_um;
-        m = fmax(m, fmax(x, fmax(y, t)));
-    }
-    *vmax = m;
-}
-
-static void res_norm(const dem_implicit *I, double *rmax)
+/* Largest |v| over the unknowns, the rotation component times wtheta (a
+ * correction: lever_um, in um; a residual: 1 / lever_um, in pN). */
+static double maxnorm(const dem_implicit *I, const double *v, double wtheta)
 {
     double m = 0.0;
     for (size_t b = 0; b < I->nb; b++)
-        m = fmax(m, fmax(fabs(I->res[3 * b]), fmax(fabs(I->res[3 * b + 1]), fabs(I->res[3 * b + 2]) / I->o.lever_um)));
-    *rmax = m;
+        m = fmax(m, fmax(fabs(v[3 * b]), fmax(fabs(v[3 * b + 1]), fabs(v[3 * b + 2]) * wtheta)));
+    return m;
 }
 
 /* Anderson acceleration (Walker & Ni 2011, SIAM J Numer Anal 49:1715,
@@ -944,7 +925,7 @@ static int newton(dem_implicit *I, dem_system *s, double h, long index, const de
             assemble(I, s, h, par);
             run(par, I->nb, loop_binv, &C);
         }
-        res_norm(I, &I->st.residual_pN);
+        I->st.residual_pN = maxnorm(I, I->res, 1.0 / I->o.lever_um);
         if (it > 0 && I->st.correction_um <= I->o.tol_um) {
             *iters = it;
             return CARDEM_OK;
@@ -971,7 +952,7 @@ static int newton(dem_implicit *I, dem_system *s, double h, long index, const de
         anderson(I, par, it);
         for (size_t e = 0; e < I->ndof; e++)
             I->dq[e] += I->dlt[e];
-        norms(I, s, I->dlt, &I->st.correction_um);
+        I->st.correction_um = maxnorm(I, I->dlt, I->o.lever_um);
     }
 }
 
@@ -998,7 +979,6 @@ long dem_implicit_step(dem_implicit *I, dem_system *s, double h, long index, con
         if (rc == CARDEM_ENUMERIC && I->o.solver != DEM_SOLVE_PCG && I->factor_index != index) {
             /* a stale factor: once more with the matrix of the start of the step */
             run(par, I->nb, loop_restore, &C);
-            run(par, I->nb, loop_place_start, &C);
             rc = factorize(I, s, h, index, par);
             if (!rc)
                 rc = newton(I, s, h, index, par, &iters);
@@ -1009,7 +989,6 @@ long dem_implicit_step(dem_implicit *I, dem_system *s, double h, long index, con
             I->st.newton_max = iters;
         if (rc) {
             run(par, I->nb, loop_restore, &C);
-            run(par, I->nb, loop_place_start, &C);
             memcpy(s->us, I->us0, I->nbonds * sizeof(double));
             return rc; /* CARDEM_* statuses are negative */
         }
