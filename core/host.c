@@ -123,7 +123,7 @@ static int host_parallel_for(void *hctx, size_t n, cardem_range_fn fn, void *arg
 {
     cdm_instance *in = hctx;
     int nt = in->sim->threads;
-    if (nt <= 1 || n < (size_t)nt * 64) {
+    if (nt <= 1 || n < (size_t)nt * 64) { /* module.h: parallel_for */
         if (n)
             fn(arg, 0, n);
         return 0;

@@ -241,7 +241,10 @@ typedef struct cardem_host {
     const double *(*field_in)(void *hctx, const char *name);
     /** Field this module declared as written. NULL and an error otherwise. */
     double *(*field_out)(void *hctx, const char *name);
-    /** Run fn over [0, n) in chunks on the core's threads; returns status. */
+    /** Run fn over [0, n) in chunks on the core's threads; returns status.
+     *  Each thread gets one contiguous chunk, in order; a loop of fewer
+     *  than 64 items a thread runs whole on the calling thread, so a few
+     *  coarse tasks are spread over many items each (dem_run_tasks). */
     int (*parallel_for)(void *hctx, size_t n, cardem_range_fn fn, void *arg);
 
     /* ABI 1.1 */

@@ -554,7 +554,7 @@ void dem_fsolve_solve(dem_fsolve *F, const double *b, double *x, const dem_par *
 {
     solve_ctx C = {F, b, x};
     dem_run(par, F->n, permute_in, &C);
-    dem_run(par, 2, forward_groups, &C);
+    dem_run_tasks(par, 2, forward_groups, &C);
     for (size_t s = 0; s < F->nsuper; s++)
         if (F->label[s] == 2)
             for (int r = F->super[s]; r < F->super[s + 1]; r++)
@@ -565,6 +565,6 @@ void dem_fsolve_solve(dem_fsolve *F, const double *b, double *x, const dem_par *
     for (size_t s = F->nsuper; s-- > 0;)
         if (F->label[s] == 2)
             backward_super(F, s, F->y, F->tmp[0]);
-    dem_run(par, 2, backward_groups, &C);
+    dem_run_tasks(par, 2, backward_groups, &C);
     dem_run(par, F->n, permute_out, &C);
 }

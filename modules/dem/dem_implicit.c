@@ -664,10 +664,7 @@ static void loop_dot(void *arg, size_t c0, size_t c1)
 static double wdot(dem_implicit *I, const dem_par *par, const double *a, const double *b, double w)
 {
     dot_ctx D = {I, a, b, I->nb, w};
-    if (par && par->fn)
-        par->fn(par->ctx, DOT_CHUNKS, loop_dot, &D);
-    else
-        loop_dot(&D, 0, DOT_CHUNKS);
+    dem_run_tasks(par, DOT_CHUNKS, loop_dot, &D);
     double sum = 0.0;
     for (int c = 0; c < DOT_CHUNKS; c++)
         sum += I->dots[c];
@@ -875,7 +872,7 @@ static void loop_max(void *arg, size_t c0, size_t c1)
 static double maxnorm_add(dem_implicit *I, const dem_par *par, const double *v, double wtheta, double *add)
 {
     max_ctx M = {I, v, add, wtheta};
-    run(par, DOT_CHUNKS, loop_max, &M);
+    dem_run_tasks(par, DOT_CHUNKS, loop_max, &M);
     double m = 0.0;
     for (int c = 0; c < DOT_CHUNKS; c++)
         m = fmax(m, I->dots[c]);

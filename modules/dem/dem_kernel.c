@@ -1003,6 +1003,26 @@ void dem_run(const dem_par *par, size_t n, dem_range_fn fn, void *arg)
         fn(arg, 0, n);
 }
 
+typedef struct {
+    dem_range_fn fn;
+    void *arg;
+} tasks_ctx;
+
+/* Task k is item k * DEM_TASK_ITEMS: the tasks whose item is in [b, e). */
+static void loop_tasks(void *arg, size_t b, size_t e)
+{
+    const tasks_ctx *T = arg;
+    size_t k0 = (b + DEM_TASK_ITEMS - 1) / DEM_TASK_ITEMS, k1 = (e + DEM_TASK_ITEMS - 1) / DEM_TASK_ITEMS;
+    if (k0 < k1)
+        T->fn(T->arg, k0, k1);
+}
+
+void dem_run_tasks(const dem_par *par, size_t ntasks, dem_range_fn fn, void *arg)
+{
+    tasks_ctx T = {fn, arg};
+    dem_run(par, ntasks * DEM_TASK_ITEMS, loop_tasks, &T);
+}
+
 static size_t evaluate(dem_system *s, double h, const dem_par *par)
 {
     loop_ctx L = {.s = s, .h = h};

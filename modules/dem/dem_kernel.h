@@ -262,6 +262,12 @@ void dem_refresh_forces(dem_system *s, const dem_par *par);
 
 /** Run fn over [0, n) with par (serially when par or par->fn is NULL). */
 void dem_run(const dem_par *par, size_t n, dem_range_fn fn, void *arg);
+/** Run fn over ntasks coarse tasks [0, ntasks), each on one thread. The
+ *  host runs short loops on the calling thread (module.h: parallel_for),
+ *  so each task is spread over DEM_TASK_ITEMS items of the loop it is
+ *  given and run by the chunk that holds the task's first item. */
+void dem_run_tasks(const dem_par *par, size_t ntasks, dem_range_fn fn, void *arg);
+enum { DEM_TASK_ITEMS = 4096 };
 /** Place body b's particles from its pose (x, y, theta) and their offsets. */
 void dem_place_body(dem_system *s, size_t b);
 /** fx, fy, torque of body b: its share from the last bond pass (external
