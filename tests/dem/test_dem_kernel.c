@@ -915,6 +915,54 @@ static int omp_for(void *ctx, size_t n, dem_range_fn fn, void *arg)
     return 0;
 }
 
+/* The core's parallel_for (core/host.c): a loop of fewer than 64 items a
+ * thread runs whole on the calling thread, else one chunk per thread. */
+static int host_like_for(void *ctx, size_t n, dem_range_fn fn, void *arg)
+{
+    if (n < 2 * 64) {
+        fn(arg, 0, n);
+        return 0;
+    }
+    return omp_for(ctx, n, fn, arg);
+}
+
+typedef struct {
+    int runs[64];
+    int thread[64];
+} tasks_seen;
+
+static void note_tasks(void *arg, size_t b, size_t e)
+{
+    tasks_seen *S = arg;
+    for (size_t k = b; k < e; k++) {
+#pragma omp atomic
+        S->runs[k]++;
+        S->thread[k] = omp_get_thread_num();
+    }
+}
+
+/* dem_run_tasks: every task once, whatever the count; on the host's
+ * parallel_for two tasks land on two threads (dem_run would run them
+ * serially: 2 < 64 items a thread). */
+START_TEST(run_tasks_spread)
+{
+    dem_par par = {.fn = host_like_for};
+    size_t counts[] = {1, 2, 3, 7, 64};
+    for (size_t c = 0; c < sizeof counts / sizeof *counts; c++) {
+        tasks_seen S = {{0}, {0}};
+        dem_run_tasks(&par, counts[c], note_tasks, &S);
+        for (size_t k = 0; k < 64; k++)
+            ck_assert_int_eq(S.runs[k], k < counts[c] ? 1 : 0);
+        if (counts[c] == 2)
+            ck_assert_int_ne(S.thread[0], S.thread[1]);
+        tasks_seen R = {{0}, {0}};
+        dem_run_tasks(NULL, counts[c], note_tasks, &R);
+        for (size_t k = 0; k < 64; k++)
+            ck_assert_int_eq(R.runs[k], k < counts[c] ? 1 : 0);
+    }
+}
+END_TEST
+
 static cdm_tissue *small_tissue(size_t nx, size_t ny)
 {
     cdm_tissue_spec sp = {.layout = CDM_LAYOUT_FIBRES,
@@ -1659,6 +1707,7 @@ int main(void)
     tcase_add_test(tc, implicit_newton_failure);
     tcase_add_test(tc, implicit_bond_breaks);
     tcase_add_test(tc, fsolve_against_cholmod);
+    tcase_add_test(tc, run_tasks_spread);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);
