@@ -15,10 +15,14 @@
  * 1.74 at 0.02, 4.4 at 0.05 ms; docs/models/courtemanche1998.md). */
 #define CRN_VMAX_ERROR_MV_PER_MS 87.0
 
-/* The published scheme of this module (docs/performance.md compares the
- * others); keeps its results bit-identical to version 1.0. */
-#define SCHEME_DEFAULT CRN1998_SCHEME_RUSH_LARSEN
-/* rates: direct (the table is an option; docs/performance.md) */
+/* Time stepping (docs/performance.md, "Default: rl2 at dt 0.02 ms"): at
+ * dt 0.02 ms rl2 with the rate table has 18-37x smaller APD90 and 16-25x
+ * smaller V_max errors than the published Rush-Larsen step at the same dt,
+ * for about the same scalar cost, and it is the step that runs 8 cells per
+ * AVX-512 vector. `scheme: rush_larsen, rates: direct` is the published
+ * scheme (module 1.x's default), bit-identical to it. */
+#define SCHEME_DEFAULT CRN1998_SCHEME_RL2
+#define RATES_DEFAULT 1.0 /* table: x_inf within 1.7e-6, tau within 1.4e-5 */
 
 /* ------------------------------------------------------------------ */
 /* Parameters                                                          */
@@ -116,7 +120,7 @@ static const cardem_param_decl crn_params[P_COUNT] = {
                           NULL},
     [P_CLAMP_NAI_KI] = CRN_FAMILY_CLAMP_PARAM(0.0, "off: CRN's dynamic Nai and Ki"),
     [P_SCHEME] = CRN_FAMILY_SCHEME_PARAM(SCHEME_DEFAULT),
-    [P_RATES] = CRN_FAMILY_RATES_PARAM(0.0),
+    [P_RATES] = CRN_FAMILY_RATES_PARAM(RATES_DEFAULT),
     [P_SIMD] = CRN_FAMILY_SIMD_PARAM(1.0),
     [P_TROPONIN] = CRN_FAMILY_TROPONIN_PARAM,
 };
@@ -168,7 +172,7 @@ static const cardem_module_desc crn_desc = {
     .abi_major = CARDEM_ABI_MAJOR,
     .abi_minor = CARDEM_ABI_MINOR,
     .name = "courtemanche1998",
-    .version = "1.5.0",
+    .version = "2.0.0",
     .stage = CARDEM_STAGE_IONIC,
     .summary = "Courtemanche-Ramirez-Nattel 1998 human atrial cell model "
                "(21 states, Rush-Larsen gates, forward Euler otherwise)",

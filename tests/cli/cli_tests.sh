@@ -217,7 +217,10 @@ with h5py.File(src, "r") as f:
     assert len(ionic) == 1, ionic
 for dst in (old, novm, extra, minor, major):
     shutil.copy(src, dst)
-for dst, v in ((minor, "1.9.7"), (major, "7.0.0")):  # courtemanche1998 is 1.2.0
+with h5py.File(src, "r") as f:
+    v0 = f[ionic[0]].attrs["version"]
+cur = int((v0.decode() if isinstance(v0, bytes) else str(v0)).split(".")[0])
+for dst, v in ((minor, "%d.99.7" % cur), (major, "%d.0.0" % (cur + 5))):  # another minor, another major
     with h5py.File(dst, "a") as f:
         f[ionic[0]].attrs.modify("version", v)
 with h5py.File(old, "a") as f:

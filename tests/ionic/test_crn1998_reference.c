@@ -420,6 +420,16 @@ static void default_param_values(const cardem_module_desc *d, double *v)
         v[i] = d->params[i].default_value;
 }
 
+static void set_param(const cardem_module_desc *d, double *v, const char *name, double value)
+{
+    for (size_t i = 0; i < d->n_params; ++i)
+        if (!strcmp(d->params[i].name, name)) {
+            v[i] = value;
+            return;
+        }
+    ck_abort_msg("no parameter %s", name);
+}
+
 static double param_default(const cardem_module_desc *d, const char *name)
 {
     for (size_t i = 0; i < d->n_params; ++i)
@@ -443,7 +453,7 @@ START_TEST(test_descriptor)
     ck_assert_uint_eq(d->abi_major, CARDEM_ABI_MAJOR);
     ck_assert_uint_eq(d->abi_minor, CARDEM_ABI_MINOR);
     ck_assert_str_eq(d->name, "courtemanche1998");
-    ck_assert_str_eq(d->version, "1.5.0");
+    ck_assert_str_eq(d->version, "2.0.0");
     ck_assert_int_eq(d->stage, CARDEM_STAGE_IONIC);
     ck_assert(d->ops.create != NULL);
     ck_assert(d->ops.step != NULL);
@@ -464,6 +474,9 @@ START_TEST(test_descriptor)
     ck_assert_double_eq(param_default(d, "I_NaK_max"), p.I_NaK_max);
     ck_assert_double_eq(param_default(d, "Cm_pF"), p.Cm_pF);
     ck_assert_double_eq(param_default(d, "T_K"), p.T_K);
+    /* module 2.0.0: rl2 (2 in CRN1998_SCHEMES) with the rate table (1) */
+    ck_assert_double_eq(param_default(d, "scheme"), 2.0);
+    ck_assert_double_eq(param_default(d, "rates"), 1.0);
     ck_assert_uint_eq(d->n_fields, 7);
 }
 END_TEST
@@ -474,6 +487,9 @@ START_TEST(test_module_matches_stepper)
     double values[64];
     ck_assert_uint_le(d->n_params, 64);
     default_param_values(d, values);
+    /* crn1998_step is the published scheme: rush_larsen (0), rates direct (0) */
+    set_param(d, values, "scheme", 0.0);
+    set_param(d, values, "rates", 0.0);
     const double dt_ms = 0.01;
     const long n_steps = 2000;
 
