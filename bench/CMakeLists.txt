@@ -5,6 +5,7 @@
 #
 #   membw      STREAM-style copy/triad bandwidth, OpenMP, 1 and N threads
 #   mathbench  ns per scalar exp/expm1/log/sqrt call and per division
+#   gather_bench  ns per 8-lane AVX-512 gather against eight scalar loads
 add_executable(membw membw.c)
 # Keep the copy loop a loop: a memcpy call would use non-temporal stores
 # for large sizes and so measure something other than ordinary stores.
@@ -17,10 +18,13 @@ add_executable(mathbench mathbench.c)
 target_compile_options(mathbench PRIVATE -fno-tree-vectorize)
 target_link_libraries(mathbench PRIVATE m)
 
+add_executable(gather_bench gather_bench.c)
+
 target_compile_definitions(membw PRIVATE _GNU_SOURCE)
 target_compile_definitions(mathbench PRIVATE _GNU_SOURCE)
-set_target_properties(membw mathbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
-add_custom_target(bench DEPENDS membw mathbench cardem courtemanche1998 colman2013)
+target_compile_definitions(gather_bench PRIVATE _GNU_SOURCE)
+set_target_properties(membw mathbench gather_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+add_custom_target(bench DEPENDS membw mathbench gather_bench cardem courtemanche1998 colman2013)
 
 # dem_kernel_bench: the DEM kernel alone on M.yaml's tissue (1 and 2
 # threads, bond-steps/s; bench/README.md). ctest dem_bench_kernel_quick runs

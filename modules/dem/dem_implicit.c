@@ -37,6 +37,7 @@ struct dem_implicit {
     /* start of the step */
     double *q0[3], *v0[3], *f0[3];
     double *dq, *res, *dlt; /* [ndof], interleaved (x, y, theta) per body */
+    double *dqs[3];         /* [nb] dq by component, for the vector bond pass (loop_place) */
     double *us0;            /* shear displacements at n */
     double *px0, *py0;      /* particle positions at n (with the step's shapes): the shear's midpoint */
     double *binv;           /* 9 per body: inverse diagonal blocks (PCG) */
@@ -115,6 +116,8 @@ void dem_implicit_free(dem_implicit *I)
         free(I->f0[c]);
     }
     free(I->dq);
+    for (int c = 0; c < 3; c++)
+        free(I->dqs[c]);
     free(I->res);
     free(I->dlt);
     free(I->us0);
@@ -304,6 +307,8 @@ int dem_implicit_create(const dem_system *s, const dem_implicit_opts *o, dem_imp
         bad |= !(I->f0[c] = malloc(nb * sizeof(double)));
     }
     bad |= !(I->dq = calloc(nd, sizeof(double)));
+    for (int c = 0; c < 3; c++)
+        bad |= !(I->dqs[c] = calloc(nb, sizeof(double)));
     bad |= !(I->res = calloc(nd, sizeof(double)));
     bad |= !(I->dlt = calloc(nd, sizeof(double)));
     bad |= !(I->us0 = malloc((s->n_bonds ? s->n_bonds : 1) * sizeof(double)));
@@ -477,6 +482,7 @@ static void loop_place(void *arg, size_t b0, size_t b1)
     for (size_t b = b0; b < b1; b++) {
         for (int c = 0; c < 3; c++) {
             double dq = I->dq[3 * b + (size_t)c];
+            I->dqs[c][b] = dq; /* the bond pass's copy by component */
             q[c][b] = I->q0[c][b] + dq;
             if (dof_fixed(s, b, c)) {
                 v[c][b] = I->v0[c][b];
@@ -485,8 +491,8 @@ static void loop_place(void *arg, size_t b0, size_t b1)
                 v[c][b] = I->v0[c][b] + h * ((1.0 - I->gamma) * I->a[c][b] + I->gamma * a1);
             }
         }
-        dem_place_body(s, b);
     }
+    dem_place_bodies(s, b0, b1);
 }
 
 /* Bond forces of the iterate: springs at q_{n+1}, shear from the step's
@@ -496,7 +502,11 @@ static void loop_place(void *arg, size_t b0, size_t b1)
 static void loop_bonds(void *arg, size_t b0, size_t b1)
 {
     ctx_t *C = arg;
-    dem_pass_opts o = {.dq = C->I->dq, .us0 = C->I->us0, .px0 = C->I->px0, .py0 = C->I->py0};
+    dem_pass_opts o = {.dq = C->I->dq,
+                       .dqs = {C->I->dqs[0], C->I->dqs[1], C->I->dqs[2]},
+                       .us0 = C->I->us0,
+                       .px0 = C->I->px0,
+                       .py0 = C->I->py0};
     dem_bond_pass(C->s, b0, b1, &o);
 }
 

@@ -263,12 +263,40 @@ int dem_add_props(dem_system *s, const dem_bond_props *p)
     return (int)s->n_props++;
 }
 
-void dem_place_body(dem_system *s, size_t b)
+/* cos and sin of n <= 8 angles (dem_cos_sin8 below): libmvec's 8-lane
+ * functions where the CPU has AVX-512 (within 4 ulp, lane by lane: a body
+ * gets the same bits alone or in any group), libm's elsewhere. */
+static void cos_sin(const double *theta, size_t n, double *c, double *sn);
+
+static void place_with(dem_system *s, size_t b, double c, double sn)
 {
-    double c = cos(s->theta[b]), sn = sin(s->theta[b]);
-    for (uint32_t p = s->pstart[b]; p < s->pstart[b + 1]; p++) {
+    uint32_t p0 = s->pstart[b], p1 = s->pstart[b + 1];
+    if (p1 == p0 + 1 && s->lx[p0] == 0.0 && s->ly[p0] == 0.0) { /* x + c 0 - sn 0, the same bits */
+        s->px[p0] = s->x[b];
+        s->py[p0] = s->y[b];
+        return;
+    }
+    for (uint32_t p = p0; p < p1; p++) {
         s->px[p] = s->x[b] + c * s->lx[p] - sn * s->ly[p];
         s->py[p] = s->y[b] + sn * s->lx[p] + c * s->ly[p];
+    }
+}
+
+void dem_place_body(dem_system *s, size_t b)
+{
+    double c, sn;
+    cos_sin(s->theta + b, 1, &c, &sn);
+    place_with(s, b, c, sn);
+}
+
+void dem_place_bodies(dem_system *s, size_t b0, size_t b1)
+{
+    for (size_t b = b0; b < b1; b += 8) {
+        size_t n = b1 - b < 8 ? b1 - b : 8;
+        double c[8], sn[8];
+        cos_sin(s->theta + b, n, c, sn);
+        for (size_t l = 0; l < n; l++)
+            place_with(s, b + l, c[l], sn[l]);
     }
 }
 
@@ -434,20 +462,17 @@ static void loop_kick_drift(void *arg, size_t b0, size_t b1)
     loop_ctx *L = arg;
     dem_system *s = L->s;
     double h = L->h, hh = 0.5 * h;
-    for (size_t b = b0; b < b1; b++) {
-        s->vx[b] += hh * s->fx[b] * s->inv_mx[b];
-        s->vy[b] += hh * s->fy[b] * s->inv_my[b];
-        s->omega[b] += hh * s->torque[b] * s->inv_I[b];
-        s->x[b] += h * s->vx[b];
-        s->y[b] += h * s->vy[b];
-        s->theta[b] += h * s->omega[b];
-        uint32_t p0 = s->pstart[b], p1 = s->pstart[b + 1];
-        if (p1 == p0 + 1 && s->lx[p0] == 0.0 && s->ly[p0] == 0.0) {
-            s->px[p0] = s->x[b];
-            s->py[p0] = s->y[b];
-        } else {
-            dem_place_body(s, b);
+    for (size_t c0 = b0; c0 < b1; c0 += 64) { /* 64 bodies, then their particles while in cache */
+        size_t c1 = c0 + 64 < b1 ? c0 + 64 : b1;
+        for (size_t b = c0; b < c1; b++) {
+            s->vx[b] += hh * s->fx[b] * s->inv_mx[b];
+            s->vy[b] += hh * s->fy[b] * s->inv_my[b];
+            s->omega[b] += hh * s->torque[b] * s->inv_I[b];
+            s->x[b] += h * s->vx[b];
+            s->y[b] += h * s->vy[b];
+            s->theta[b] += h * s->omega[b];
         }
+        dem_place_bodies(s, c0, c1);
     }
 }
 
@@ -508,8 +533,9 @@ static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k,
     double dx = s->px[j] - pix, dy = s->py[j] - piy, d = __builtin_sqrt(dx * dx + dy * dy);
     double nx = 1.0, ny = 0.0;
     if (d > 0.0) {
-        nx = dx / d;
-        ny = dy / d;
+        double inv = 1.0 / d;
+        nx = dx * inv;
+        ny = dy * inv;
     }
     const double tx = -ny, ty = nx, g = d - ri - s->radius[j];
     double li = ri + 0.5 * g, cx = pix + li * nx, cy = piy + li * ny;
@@ -528,15 +554,17 @@ static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k,
             double ex = px0[j] - px0[i], ey = py0[j] - py0[i], e = __builtin_sqrt(ex * ex + ey * ey);
             double n0x = 1.0, n0y = 0.0;
             if (e > 0.0) {
-                n0x = ex / e;
-                n0y = ey / e;
+                double inv = 1.0 / e;
+                n0x = ex * inv;
+                n0y = ey * inv;
             }
             double l0 = ri + 0.5 * (e - ri - s->radius[j]);
             double c0x = px0[i] + l0 * n0x, c0y = py0[i] + l0 * n0y;
             double mx = tx - n0y, my = ty + n0x, mm = __builtin_sqrt(mx * mx + my * my);
             if (mm > 0.0) {
-                Tx = mx / mm;
-                Ty = my / mm;
+                double inv = 1.0 / mm;
+                Tx = mx * inv;
+                Ty = my * inv;
             }
             Rax = 0.5 * (rax + c0x - (s->x[A] - dA[0]));
             Ray = 0.5 * (ray + c0y - (s->y[A] - dA[1]));
@@ -620,11 +648,27 @@ AVX512_FN win8 win_make(__m256i idx, size_t n)
     return w;
 }
 
+/* base[idx] for 8 lanes by eight scalar loads: on this project's AMD EPYC
+ * (Zen 4) 2.3-2.4 ns per vector against vgatherdpd's 6.4-10
+ * (bench/gather_bench); the same values. */
+AVX512_FN __m512d gather8(__m256i idx, const double *base)
+{
+    int t[8];
+    _mm256_storeu_si256((__m256i *)t, idx);
+    __m128d x0 = _mm_loadh_pd(_mm_load_sd(base + t[0]), base + t[1]);
+    __m128d x1 = _mm_loadh_pd(_mm_load_sd(base + t[2]), base + t[3]);
+    __m128d x2 = _mm_loadh_pd(_mm_load_sd(base + t[4]), base + t[5]);
+    __m128d x3 = _mm_loadh_pd(_mm_load_sd(base + t[6]), base + t[7]);
+    __m256d y0 = _mm256_insertf128_pd(_mm256_castpd128_pd256(x0), x1, 1);
+    __m256d y1 = _mm256_insertf128_pd(_mm256_castpd128_pd256(x2), x3, 1);
+    return _mm512_insertf64x4(_mm512_castpd256_pd512(y0), y1, 1);
+}
+
 AVX512_FN __m512d win_get(const win8 *w, const double *base)
 {
     if (w->win)
         return _mm512_permutexvar_pd(w->perm, _mm512_loadu_pd(base + w->lo));
-    return _mm512_i32gather_pd(w->idx, base, 8);
+    return gather8(w->idx, base);
 }
 
 /* Bonds k .. k+7, one bond type (props[0]), owners from pbody[bi]. */
@@ -651,51 +695,66 @@ AVX512_FN void lanes8(pass_env *E, size_t k, size_t slot, int implicit)
     win8 wi = win_make(vi, s->n_particles), wa = win_make(vA, s->n_bodies);
     __m512d pix = win_get(&wi, s->px), piy = win_get(&wi, s->py);
     __m512d ri = win_get(&wi, s->radius);
-    __m512d dx = _mm512_sub_pd(_mm512_i32gather_pd(vj, s->px, 8), pix);
-    __m512d dy = _mm512_sub_pd(_mm512_i32gather_pd(vj, s->py, 8), piy);
+    __m512d dx = _mm512_sub_pd(gather8(vj, s->px), pix);
+    __m512d dy = _mm512_sub_pd(gather8(vj, s->py), piy);
     __m512d d = _mm512_sqrt_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)));
     __mmask8 dpos = _mm512_cmp_pd_mask(d, zero, _CMP_GT_OQ);
-    __m512d nx = _mm512_mask_div_pd(one, dpos, dx, d), ny = _mm512_maskz_div_pd(dpos, dy, d);
+    __m512d invd = _mm512_maskz_div_pd(dpos, one, d); /* one division per normal, as bond_one */
+    __m512d nx = _mm512_mask_mul_pd(one, dpos, dx, invd), ny = _mm512_maskz_mul_pd(dpos, dy, invd);
     __m512d tx = NEG(ny), ty = nx;
-    __m512d rj = _mm512_i32gather_pd(vj, s->radius, 8);
+    __m512d rj = gather8(vj, s->radius);
     __m512d g = _mm512_sub_pd(_mm512_sub_pd(d, ri), rj);
     __m512d li = _mm512_add_pd(ri, _mm512_mul_pd(half, g));
     __m512d cx = _mm512_add_pd(pix, _mm512_mul_pd(li, nx)), cy = _mm512_add_pd(piy, _mm512_mul_pd(li, ny));
     __m512d xA = win_get(&wa, s->x), yA = win_get(&wa, s->y);
-    __m512d xB = _mm512_i32gather_pd(vB, s->x, 8), yB = _mm512_i32gather_pd(vB, s->y, 8);
+    __m512d xB = gather8(vB, s->x), yB = gather8(vB, s->y);
     __m512d rax = _mm512_sub_pd(cx, xA), ray = _mm512_sub_pd(cy, yA);
     __m512d rbx = _mm512_sub_pd(cx, xB), rby = _mm512_sub_pd(cy, yB);
-    __m512d wA = win_get(&wa, s->omega), wB = _mm512_i32gather_pd(vB, s->omega, 8);
-    __m512d vrx = _mm512_sub_pd(_mm512_sub_pd(_mm512_i32gather_pd(vB, s->vx, 8), _mm512_mul_pd(wB, rby)),
+    __m512d wA = win_get(&wa, s->omega), wB = gather8(vB, s->omega);
+    __m512d vrx = _mm512_sub_pd(_mm512_sub_pd(gather8(vB, s->vx), _mm512_mul_pd(wB, rby)),
                                 _mm512_sub_pd(win_get(&wa, s->vx), _mm512_mul_pd(wA, ray)));
-    __m512d vry = _mm512_sub_pd(_mm512_add_pd(_mm512_i32gather_pd(vB, s->vy, 8), _mm512_mul_pd(wB, rbx)),
+    __m512d vry = _mm512_sub_pd(_mm512_add_pd(gather8(vB, s->vy), _mm512_mul_pd(wB, rbx)),
                                 _mm512_add_pd(win_get(&wa, s->vy), _mm512_mul_pd(wA, rax)));
     __m512d vn = _mm512_add_pd(_mm512_mul_pd(vrx, nx), _mm512_mul_pd(vry, ny));
     __m512d vt = _mm512_add_pd(_mm512_mul_pd(vrx, tx), _mm512_mul_pd(vry, ty));
     __m512d u;
     if (implicit) {
-        const double *dq = E->o->dq;
-        __m256i a3 = _mm256_add_epi32(_mm256_add_epi32(vA, vA), vA), b3 = _mm256_add_epi32(_mm256_add_epi32(vB, vB), vB);
-        __m512d dA0 = _mm512_i32gather_pd(a3, dq, 8), dA1 = _mm512_i32gather_pd(a3, dq + 1, 8);
-        __m512d dA2 = _mm512_i32gather_pd(a3, dq + 2, 8);
-        __m512d dB0 = _mm512_i32gather_pd(b3, dq, 8), dB1 = _mm512_i32gather_pd(b3, dq + 1, 8);
-        __m512d dB2 = _mm512_i32gather_pd(b3, dq + 2, 8);
+        const double *dq = E->o->dq, *const *dqs = E->o->dqs;
+        __m512d dA0, dA1, dA2, dB0, dB1, dB2;
+        if (dqs[0]) { /* by component: A's from its window */
+            dA0 = win_get(&wa, dqs[0]);
+            dA1 = win_get(&wa, dqs[1]);
+            dA2 = win_get(&wa, dqs[2]);
+            dB0 = gather8(vB, dqs[0]);
+            dB1 = gather8(vB, dqs[1]);
+            dB2 = gather8(vB, dqs[2]);
+        } else {
+            __m256i a3 = _mm256_add_epi32(_mm256_add_epi32(vA, vA), vA), b3 = _mm256_add_epi32(_mm256_add_epi32(vB, vB), vB);
+            dA0 = gather8(a3, dq);
+            dA1 = gather8(a3, dq + 1);
+            dA2 = gather8(a3, dq + 2);
+            dB0 = gather8(b3, dq);
+            dB1 = gather8(b3, dq + 1);
+            dB2 = gather8(b3, dq + 2);
+        }
         __m512d Rax = rax, Ray = ray, Rbx = rbx, Rby = rby, Tx = tx, Ty = ty;
         if (E->o->px0) { /* the midpoint tangent and levers, as bond_one */
             const double *px0 = E->o->px0, *py0 = E->o->py0;
             __m512d p0x = win_get(&wi, px0), p0y = win_get(&wi, py0);
-            __m512d ex = _mm512_sub_pd(_mm512_i32gather_pd(vj, px0, 8), p0x);
-            __m512d ey = _mm512_sub_pd(_mm512_i32gather_pd(vj, py0, 8), p0y);
+            __m512d ex = _mm512_sub_pd(gather8(vj, px0), p0x);
+            __m512d ey = _mm512_sub_pd(gather8(vj, py0), p0y);
             __m512d e = _mm512_sqrt_pd(_mm512_add_pd(_mm512_mul_pd(ex, ex), _mm512_mul_pd(ey, ey)));
             __mmask8 epos = _mm512_cmp_pd_mask(e, zero, _CMP_GT_OQ);
-            __m512d n0x = _mm512_mask_div_pd(one, epos, ex, e), n0y = _mm512_maskz_div_pd(epos, ey, e);
+            __m512d inve = _mm512_maskz_div_pd(epos, one, e);
+            __m512d n0x = _mm512_mask_mul_pd(one, epos, ex, inve), n0y = _mm512_maskz_mul_pd(epos, ey, inve);
             __m512d l0 = _mm512_add_pd(ri, _mm512_mul_pd(half, _mm512_sub_pd(_mm512_sub_pd(e, ri), rj)));
             __m512d c0x = _mm512_add_pd(p0x, _mm512_mul_pd(l0, n0x)), c0y = _mm512_add_pd(p0y, _mm512_mul_pd(l0, n0y));
             __m512d mx = _mm512_sub_pd(tx, n0y), my = _mm512_add_pd(ty, n0x);
             __m512d mm = _mm512_sqrt_pd(_mm512_add_pd(_mm512_mul_pd(mx, mx), _mm512_mul_pd(my, my)));
             __mmask8 mpos = _mm512_cmp_pd_mask(mm, zero, _CMP_GT_OQ);
-            Tx = _mm512_mask_div_pd(tx, mpos, mx, mm);
-            Ty = _mm512_mask_div_pd(ty, mpos, my, mm);
+            __m512d invm = _mm512_maskz_div_pd(mpos, one, mm);
+            Tx = _mm512_mask_mul_pd(tx, mpos, mx, invm);
+            Ty = _mm512_mask_mul_pd(ty, mpos, my, invm);
             Rax = _mm512_mul_pd(half, _mm512_sub_pd(_mm512_add_pd(rax, c0x), _mm512_sub_pd(xA, dA0)));
             Ray = _mm512_mul_pd(half, _mm512_sub_pd(_mm512_add_pd(ray, c0y), _mm512_sub_pd(yA, dA1)));
             Rbx = _mm512_mul_pd(half, _mm512_sub_pd(_mm512_add_pd(rbx, c0x), _mm512_sub_pd(xB, dB0)));
@@ -724,7 +783,7 @@ AVX512_FN void lanes8(pass_env *E, size_t k, size_t slot, int implicit)
         }
     }
     if (P->beta_n > 0.0 || P->beta_s > 0.0) {
-        __m512d im = _mm512_add_pd(win_get(&wa, s->inv_mc), _mm512_i32gather_pd(vB, s->inv_mc, 8));
+        __m512d im = _mm512_add_pd(win_get(&wa, s->inv_mc), gather8(vB, s->inv_mc));
         __mmask8 pos = _mm512_cmp_pd_mask(im, zero, _CMP_GT_OQ) & live;
         __m512d cn, cs;
         if (E->ctype == 0 && (pos & ~_mm512_cmp_pd_mask(im, _mm512_set1_pd(E->cim), _CMP_EQ_OQ)) == 0) {
@@ -816,7 +875,33 @@ static int cpu_avx512(void)
     }
     return have;
 }
+
+__m512d _ZGVeN8v_cos(__m512d x); /* glibc's libmvec (-lmvec), as colman2013's exp and log */
+__m512d _ZGVeN8v_sin(__m512d x);
+
+__attribute__((target("avx512f"), noinline)) static void cos_sin8(const double *theta, size_t n, double *c,
+                                                                   double *sn)
+{
+    __mmask8 m = (__mmask8)((1u << n) - 1u);
+    __m512d t = _mm512_maskz_loadu_pd(m, theta);
+    _mm512_mask_storeu_pd(c, m, _ZGVeN8v_cos(t));
+    _mm512_mask_storeu_pd(sn, m, _ZGVeN8v_sin(t));
+}
 #endif
+
+static void cos_sin(const double *theta, size_t n, double *c, double *sn)
+{
+#ifdef DEM_AVX512
+    if (cpu_avx512()) {
+        cos_sin8(theta, n, c, sn);
+        return;
+    }
+#endif
+    for (size_t l = 0; l < n; l++) {
+        c[l] = cos(theta[l]);
+        sn[l] = sin(theta[l]);
+    }
+}
 
 /* Bonds of list positions [q0, q1) alone (k = own_k[q], or q itself). */
 static inline __attribute__((always_inline)) void block_scalar(pass_env *E, size_t q0, size_t q1, int implicit)

@@ -270,6 +270,8 @@ void dem_run_tasks(const dem_par *par, size_t ntasks, dem_range_fn fn, void *arg
 enum { DEM_TASK_ITEMS = 4096 };
 /** Place body b's particles from its pose (x, y, theta) and their offsets. */
 void dem_place_body(dem_system *s, size_t b);
+/** dem_place_body for bodies [b0, b1), 8 angles at a time (the same bits). */
+void dem_place_bodies(dem_system *s, size_t b0, size_t b1);
 /** fx, fy, torque of body b: its share from the last bond pass (external
  *  load, then the bonds it owns in increasing order) plus the records of
  *  the bonds whose j is on b, in increasing order (the same bits on any
@@ -281,6 +283,8 @@ typedef struct {
     double h;          /**< explicit: u_s += (v_rel . t) h (0: evaluate only) */
     const double *dq;  /**< implicit, when non-NULL: u_s = us0 + du . t, du the contact's rigid
                             displacement from the step's body displacements dq[3 body + (x, y, theta)] */
+    const double *dqs[3]; /**< implicit, optional: dq by component (dqs[c][body] == dq[3 body + c]), so
+                               that the vector pass loads body A's from a window, not a gather */
     const double *us0; /**< implicit: shear displacements at the start of the step */
     const double *px0, *py0; /**< implicit, when non-NULL: particle positions at the start of the step; the
                                   shear increment then takes the contact's tangent and lever arms at the
@@ -317,9 +321,10 @@ static inline void dem_bond_geometry(const dem_system *s, size_t k, dem_bond_geo
     uint32_t i = s->bi[k], j = s->bj[k], A = s->pbody[i], B = s->pbody[j];
     double dx = s->px[j] - s->px[i], dy = s->py[j] - s->py[i], d = __builtin_sqrt(dx * dx + dy * dy);
     double nx = 1.0, ny = 0.0;
-    if (d > 0.0) {
-        nx = dx / d;
-        ny = dy / d;
+    if (d > 0.0) { /* one division: n = (dx, dy) * (1 / d), as the bond pass */
+        double inv = 1.0 / d;
+        nx = dx * inv;
+        ny = dy * inv;
     }
     G->nx = nx;
     G->ny = ny;

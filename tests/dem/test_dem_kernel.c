@@ -1006,6 +1006,40 @@ static void run_tissue(dem_system *s, const dem_par *par, int steps)
         dem_step(s, h, par);
 }
 
+/* Particles placed one body at a time or 8 angles at a time from any
+ * start are the same bits (libmvec's cos and sin are lane by lane), and
+ * within a few ulp of libm's placement. */
+START_TEST(place_grouped_same_bits)
+{
+    cdm_tissue *t = small_tissue(7, 3);
+    dem_system *a = tissue_system(cdm_tissue_view(t), DEM_REST_AT_SETUP);
+    dem_system *b = tissue_system(cdm_tissue_view(t), DEM_REST_AT_SETUP);
+    size_t nb = a->n_bodies, np = a->n_particles;
+    for (size_t k = 0; k < nb; k++)
+        a->theta[k] = b->theta[k] = 3.0 * sin(1.7 * (double)k + 0.3) + (k % 5 == 0 ? 1e3 : 0.0);
+    for (size_t k = 0; k < nb; k++)
+        dem_place_body(a, k);
+    for (size_t start = 0; start < 9; start += 3) {
+        memset(b->px, 0, np * sizeof(double));
+        memset(b->py, 0, np * sizeof(double));
+        dem_place_bodies(b, start, nb);
+        dem_place_bodies(b, 0, start);
+        ck_assert(memcmp(a->px, b->px, np * sizeof(double)) == 0);
+        ck_assert(memcmp(a->py, b->py, np * sizeof(double)) == 0);
+    }
+    for (size_t k = 0; k < nb; k++)
+        for (uint32_t p = a->pstart[k]; p < a->pstart[k + 1]; p++) {
+            double c = cos(a->theta[k]), sn = sin(a->theta[k]);
+            double ex = a->x[k] + c * a->lx[p] - sn * a->ly[p], ey = a->y[k] + sn * a->lx[p] + c * a->ly[p];
+            ck_assert_msg(fabs(a->px[p] - ex) <= 1e-13 * (fabs(ex) + 100.0) && fabs(a->py[p] - ey) <= 1e-13 * (fabs(ey) + 100.0),
+                          "particle %u: (%.17g, %.17g) against libm (%.17g, %.17g)", p, a->px[p], a->py[p], ex, ey);
+        }
+    dem_free(a);
+    dem_free(b);
+    cdm_tissue_free(t);
+}
+END_TEST
+
 START_TEST(split_independent)
 {
     cdm_tissue *t = small_tissue(6, 5);
@@ -1708,6 +1742,7 @@ int main(void)
     tcase_add_test(tc, implicit_bond_breaks);
     tcase_add_test(tc, fsolve_against_cholmod);
     tcase_add_test(tc, run_tasks_spread);
+    tcase_add_test(tc, place_grouped_same_bits);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_NORMAL);
