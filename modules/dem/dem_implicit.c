@@ -506,7 +506,8 @@ static void loop_bonds(void *arg, size_t b0, size_t b1)
                        .dqs = {C->I->dqs[0], C->I->dqs[1], C->I->dqs[2]},
                        .us0 = C->I->us0,
                        .px0 = C->I->px0,
-                       .py0 = C->I->py0};
+                       .py0 = C->I->py0,
+                       .fused = 1};
     dem_bond_pass(C->s, b0, b1, &o);
 }
 
@@ -519,7 +520,8 @@ static void loop_residual(void *arg, size_t b0, size_t b1)
     dem_system *s = C->s;
     double h = C->h;
     for (size_t b = b0; b < b1; b++) {
-        dem_gather_body(s, b);
+        if (!(s->ring_mask && s->gdone[b])) /* not summed in the fused pass */
+            dem_gather_body(s, b);
         if (I->o.drag_per_ms > 0.0) { /* -c M v_{n+1}, kept in fx so that F_n of the next step has it */
             double c = I->o.drag_per_ms;
             if (!dof_fixed(s, b, 0))

@@ -961,9 +961,11 @@ static inline void pass_flush(pass_env *E, size_t A, double Fx, double Fy, doubl
     s->fx[A] = Fx;
     s->fy[A] = Fy;
     s->torque[A] = T;
-    s->vx[A] += hh * s->fx[A] * s->inv_mx[A];
-    s->vy[A] += hh * s->fy[A] * s->inv_my[A];
-    s->omega[A] += hh * s->torque[A] * s->inv_I[A];
+    if (!E->o->dq) { /* explicit: the second half kick */
+        s->vx[A] += hh * s->fx[A] * s->inv_mx[A];
+        s->vy[A] += hh * s->fy[A] * s->inv_my[A];
+        s->omega[A] += hh * s->torque[A] * s->inv_I[A];
+    }
     s->gdone[A] = 1;
 }
 
@@ -1034,7 +1036,7 @@ static size_t pass_run(dem_system *s, size_t b0, size_t b1, const dem_pass_opts 
 
 size_t dem_bond_pass(dem_system *s, size_t b0, size_t b1, const dem_pass_opts *o)
 {
-    return pass_run(s, b0, b1, o, 0);
+    return pass_run(s, b0, b1, o, o->fused && s->ring_mask != 0);
 }
 
 static void loop_bonds(void *arg, size_t b0, size_t b1)

@@ -291,6 +291,9 @@ typedef struct {
                                   middle of the step (second order; the end's are first order: a drift of
                                   5 % at 1 ms steps on M_strip, docs/performance.md). */
     int may_break;     /**< compare with the strengths and break (explicit) */
+    int fused;         /**< sum each body's incoming records in the pass where all their owners are in
+                            its range (from a ring in L2: fx, fy, torque set, s->gdone[b] = 1); the
+                            others (gdone 0) are left to dem_gather_body. Needs dem_finalize's ring. */
 } dem_pass_opts;
 
 /** The bond pass over bodies [b0, b1): each computes the bonds it owns
