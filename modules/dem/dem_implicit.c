@@ -37,7 +37,7 @@ struct dem_implicit {
     /* start of the step */
     double *q0[3], *v0[3], *f0[3];
     double *dq, *res, *dlt; /* [ndof], interleaved (x, y, theta) per body */
-    double *dqs[3];         /* [nb] dq by component, for the vector bond pass (loop_place) */
+    double *dqs[3];         /* [nb] dq by component, for the bond pass (loop_place) */
     double *us0;            /* shear displacements at n */
     double *px0, *py0;      /* particle positions at n (with the step's shapes): the shear's midpoint */
     double *binv;           /* 9 per body: inverse diagonal blocks (PCG) */
@@ -502,8 +502,7 @@ static void loop_place(void *arg, size_t b0, size_t b1)
 static void loop_bonds(void *arg, size_t b0, size_t b1)
 {
     ctx_t *C = arg;
-    dem_pass_opts o = {.dq = C->I->dq,
-                       .dqs = {C->I->dqs[0], C->I->dqs[1], C->I->dqs[2]},
+    dem_pass_opts o = {.dq = {C->I->dqs[0], C->I->dqs[1], C->I->dqs[2]},
                        .us0 = C->I->us0,
                        .px0 = C->I->px0,
                        .py0 = C->I->py0,
@@ -520,7 +519,7 @@ static void loop_residual(void *arg, size_t b0, size_t b1)
     dem_system *s = C->s;
     double h = C->h;
     for (size_t b = b0; b < b1; b++) {
-        if (!(s->ring_mask && s->gdone[b])) /* not summed in the fused pass */
+        if (!dem_gathered_in_pass(s, b))
             dem_gather_body(s, b);
         if (I->o.drag_per_ms > 0.0) { /* -c M v_{n+1}, kept in fx so that F_n of the next step has it */
             double c = I->o.drag_per_ms;

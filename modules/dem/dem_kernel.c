@@ -263,7 +263,7 @@ int dem_add_props(dem_system *s, const dem_bond_props *p)
     return (int)s->n_props++;
 }
 
-/* cos and sin of n <= 8 angles (dem_cos_sin8 below): libmvec's 8-lane
+/* cos and sin of n <= 8 angles (cos_sin8 below): libmvec's 8-lane
  * functions where the CPU has AVX-512 (within 4 ulp, lane by lane: a body
  * gets the same bits alone or in any group), libm's elsewhere. */
 static void cos_sin(const double *theta, size_t n, double *c, double *sn);
@@ -545,7 +545,8 @@ static inline __attribute__((always_inline)) int bond_one(pass_env *E, size_t k,
     double vn = vrx * nx + vry * ny, vt = vrx * tx + vry * ty;
     double u;
     if (implicit) {
-        const double *dA = E->o->dq + 3 * (size_t)A, *dB = E->o->dq + 3 * (size_t)B;
+        const double *const *dq = E->o->dq;
+        const double dA[3] = {dq[0][A], dq[1][A], dq[2][A]}, dB[3] = {dq[0][B], dq[1][B], dq[2][B]};
         double Rax = rax, Ray = ray, Rbx = rbx, Rby = rby, Tx = tx, Ty = ty;
         if (E->o->px0) {
             /* the contact at the start of the step (particles as they were,
@@ -719,24 +720,9 @@ AVX512_FN void lanes8(pass_env *E, size_t k, size_t slot, int implicit)
     __m512d vt = _mm512_add_pd(_mm512_mul_pd(vrx, tx), _mm512_mul_pd(vry, ty));
     __m512d u;
     if (implicit) {
-        const double *dq = E->o->dq, *const *dqs = E->o->dqs;
-        __m512d dA0, dA1, dA2, dB0, dB1, dB2;
-        if (dqs[0]) { /* by component: A's from its window */
-            dA0 = win_get(&wa, dqs[0]);
-            dA1 = win_get(&wa, dqs[1]);
-            dA2 = win_get(&wa, dqs[2]);
-            dB0 = gather8(vB, dqs[0]);
-            dB1 = gather8(vB, dqs[1]);
-            dB2 = gather8(vB, dqs[2]);
-        } else {
-            __m256i a3 = _mm256_add_epi32(_mm256_add_epi32(vA, vA), vA), b3 = _mm256_add_epi32(_mm256_add_epi32(vB, vB), vB);
-            dA0 = gather8(a3, dq);
-            dA1 = gather8(a3, dq + 1);
-            dA2 = gather8(a3, dq + 2);
-            dB0 = gather8(b3, dq);
-            dB1 = gather8(b3, dq + 1);
-            dB2 = gather8(b3, dq + 2);
-        }
+        const double *const *dq = E->o->dq; /* by component: A's from its window */
+        __m512d dA0 = win_get(&wa, dq[0]), dA1 = win_get(&wa, dq[1]), dA2 = win_get(&wa, dq[2]);
+        __m512d dB0 = gather8(vB, dq[0]), dB1 = gather8(vB, dq[1]), dB2 = gather8(vB, dq[2]);
         __m512d Rax = rax, Ray = ray, Rbx = rbx, Rby = rby, Tx = tx, Ty = ty;
         if (E->o->px0) { /* the midpoint tangent and levers, as bond_one */
             const double *px0 = E->o->px0, *py0 = E->o->py0;
@@ -961,7 +947,7 @@ static inline void pass_flush(pass_env *E, size_t A, double Fx, double Fy, doubl
     s->fx[A] = Fx;
     s->fy[A] = Fy;
     s->torque[A] = T;
-    if (!E->o->dq) { /* explicit: the second half kick */
+    if (!E->o->dq[0]) { /* explicit: the second half kick */
         s->vx[A] += hh * s->fx[A] * s->inv_mx[A];
         s->vy[A] += hh * s->fy[A] * s->inv_my[A];
         s->omega[A] += hh * s->torque[A] * s->inv_I[A];
@@ -996,7 +982,7 @@ static size_t pass_run(dem_system *s, size_t b0, size_t b1, const dem_pass_opts 
             memset(s->gdone + b0, 0, b1 - b0);
     }
     const double hh = 0.5 * o->h;
-    int implicit = o->dq != NULL, vec = dem_pass_vector_width(s) > 1;
+    int implicit = o->dq[0] != NULL, vec = dem_pass_vector_width(s) > 1;
     const uint32_t *own_off = s->own_off;
     size_t A = b0, qe = own_off[b1];
     double Fx = s->ext_fx[A], Fy = s->ext_fy[A], T = s->ext_torque[A];
@@ -1071,7 +1057,7 @@ static void loop_gather_kick(void *arg, size_t b0, size_t b1)
     dem_system *s = L->s;
     double hh = 0.5 * L->h;
     for (size_t b = b0; b < b1; b++) {
-        if (s->ring_mask && s->gdone[b])
+        if (dem_gathered_in_pass(s, b))
             continue; /* gathered and kicked in the bond pass */
         dem_gather_body(s, b);
         s->vx[b] += hh * s->fx[b] * s->inv_mx[b];

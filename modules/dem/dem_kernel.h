@@ -277,14 +277,19 @@ void dem_place_bodies(dem_system *s, size_t b0, size_t b1);
  *  the bonds whose j is on b, in increasing order (the same bits on any
  *  split). */
 void dem_gather_body(dem_system *s, size_t b);
+/** Nonzero when the last fused bond pass summed body b's incoming records
+ *  itself (dem_pass_opts.fused), so dem_gather_body must not run for it. */
+static inline int dem_gathered_in_pass(const dem_system *s, size_t b)
+{
+    return s->ring_mask && s->gdone[b];
+}
 
 /** How the bond pass advances the shear spring. */
 typedef struct {
     double h;          /**< explicit: u_s += (v_rel . t) h (0: evaluate only) */
-    const double *dq;  /**< implicit, when non-NULL: u_s = us0 + du . t, du the contact's rigid
-                            displacement from the step's body displacements dq[3 body + (x, y, theta)] */
-    const double *dqs[3]; /**< implicit, optional: dq by component (dqs[c][body] == dq[3 body + c]), so
-                               that the vector pass loads body A's from a window, not a gather */
+    const double *dq[3]; /**< implicit, when dq[0] is non-NULL: u_s = us0 + du . t, du the contact's
+                              rigid displacement from the step's body displacements dq[x, y, theta][body]
+                              (by component, so that the vector pass loads body A's from a window) */
     const double *us0; /**< implicit: shear displacements at the start of the step */
     const double *px0, *py0; /**< implicit, when non-NULL: particle positions at the start of the step; the
                                   shear increment then takes the contact's tangent and lever arms at the
