@@ -8,6 +8,7 @@
  */
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -47,11 +48,21 @@ __attribute__((target("avx512f"))) static double run(int mode, const double *a, 
 
 int main(int argc, char **argv)
 {
-    long reps = argc > 1 ? atol(argv[1]) : 40;
+    if (argc == 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
+        printf("usage: gather_bench [REPS]   (REPS: passes over the 131072 vectors, default 40; a few seconds)\n");
+        return 0;
+    }
+    char *end = NULL;
+    long reps = argc > 1 ? strtol(argv[1], &end, 10) : 40;
+    if (argc > 2 || (argc > 1 && (*end != '\0' || reps < 1))) {
+        fprintf(stderr, "usage: gather_bench [REPS]   (REPS: passes over the 131072 vectors, a whole number >= 1; "
+                        "default 40)\n");
+        return 2;
+    }
     __builtin_cpu_init();
-    if (!__builtin_cpu_supports("avx512f") || reps < 1) {
-        printf("gather_bench: %s\n", reps < 1 ? "REPS must be >= 1" : "no AVX-512 on this CPU: nothing to measure");
-        return reps < 1 ? 2 : 0;
+    if (!__builtin_cpu_supports("avx512f")) {
+        printf("gather_bench: no AVX-512 on this CPU: nothing to measure\n");
+        return 0;
     }
     size_t n = (size_t)1 << 20; /* doubles: 8 MB */
     double *a = malloc(n * sizeof *a);
