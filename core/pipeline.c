@@ -2,6 +2,7 @@
  * its schema, every value typed and range-checked, with the file, line and
  * column of the offending text in each message. */
 #include "pipeline.h"
+
 #include "tissue.h"
 
 #include <libgen.h>
@@ -12,6 +13,7 @@
 #include <sys/stat.h>
 
 #include "module_loader.h"
+#include "strset.h"
 
 #ifndef CARDEM_SOURCE_PARAMS_DIR
 #define CARDEM_SOURCE_PARAMS_DIR ""
@@ -645,7 +647,20 @@ static int list_item(const cdm_ynode *m, const char *section, size_t i, const ch
     return cdm_ymap_check_keys(m, keys, n_keys, what, err);
 }
 
-static int parse_stimuli(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
+/* Refuse a name already given to an earlier item of the list (hashed: a
+ * list of n names is checked in O(n)). */
+static int unique_name(cdm_strset *names, const char *name, size_t i, cdm_mark mark, const char *what,
+                       const char *kind, cdm_err *err)
+{
+    int rc = cdm_strset_add(names, name, i, NULL);
+    if (rc < 0)
+        return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
+    if (rc == 1)
+        return cdm_err_at(err, CARDEM_EINVAL, mark, "%s: %s '%s' already exists", what, kind, name);
+    return 0;
+}
+
+static int parse_stimuli_items(cdm_pipeline *p, const cdm_ynode *n, cdm_strset *names, cdm_err *err)
 {
     static const char *const keys[] = {"name", "t_ms", "start_ms", "period_ms", "count", "duration_ms",
                                        "amplitude_nA", "population", "region"};
@@ -661,10 +676,8 @@ static int parse_stimuli(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
         s->mark = m->mark;
         if ((rc = get_string(m, "name", 1, &s->name, NULL, what, err)))
             return rc;
-        for (size_t j = 0; j + 1 < p->n_stim; j++)
-            if (strcmp(p->stim[j].name, s->name) == 0)
-                return cdm_err_at(err, CARDEM_EINVAL, m->mark, "%s: a stimulus named '%s' already exists", what,
-                                  s->name);
+        if ((rc = unique_name(names, s->name, p->n_stim - 1, m->mark, what, "a stimulus named", err)))
+            return rc;
         int single = cdm_ymap_get(m, "t_ms") != NULL;
         int periodic = cdm_ymap_get(m, "period_ms") || cdm_ymap_get(m, "start_ms") || cdm_ymap_get(m, "count");
         if (single == periodic)
@@ -706,7 +719,7 @@ static int parse_stimuli(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
     return 0;
 }
 
-static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
+static int parse_probes_items(cdm_pipeline *p, const cdm_ynode *n, cdm_strset *names, cdm_err *err)
 {
     static const char *const keys[] = {"label", "cell", "fields", "states", "every_ms"};
     int rc = begin_list(n, "probes", (void **)&p->probes, sizeof *p->probes, err);
@@ -727,10 +740,8 @@ static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
         s->cell = (size_t)cell;
         if (strchr(s->label, '/'))
             return cdm_err_at(err, CARDEM_EINVAL, m->mark, "%s: label '%s' may not contain '/'", what, s->label);
-        for (size_t j = 0; j + 1 < p->n_probes; j++)
-            if (strcmp(p->probes[j].label, s->label) == 0)
-                return cdm_err_at(err, CARDEM_EINVAL, m->mark, "%s: a probe labelled '%s' already exists", what,
-                                  s->label);
+        if ((rc = unique_name(names, s->label, p->n_probes - 1, m->mark, what, "a probe labelled", err)))
+            return rc;
         const cdm_ynode *f = cdm_ymap_get(m, "fields");
         char w[200];
         snprintf(w, sizeof w, "%s.fields", what);
@@ -746,6 +757,23 @@ static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
             return rc;
     }
     return 0;
+}
+
+
+static int parse_stimuli(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
+{
+    cdm_strset names = {0};
+    int rc = parse_stimuli_items(p, n, &names, err);
+    cdm_strset_free(&names);
+    return rc;
+}
+
+static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
+{
+    cdm_strset names = {0};
+    int rc = parse_probes_items(p, n, &names, err);
+    cdm_strset_free(&names);
+    return rc;
 }
 
 static int parse_output(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
@@ -791,10 +819,11 @@ int cdm_pipeline_load(cdm_pipeline *p, const char *path, const char *const *sets
     free(tmp);
     if (!p->path || !p->dir)
         return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
-    p->text = cdm_read_text_file(path, NULL, err);
+    size_t text_len = 0;
+    p->text = cdm_read_text_file(path, &text_len, err);
     if (!p->text)
         return err->status;
-    p->root = cdm_yaml_load_string(p->text, cdm_intern(path), err);
+    p->root = cdm_yaml_load_buffer(p->text, text_len, cdm_intern(path), err);
     if (!p->root)
         return err->status;
     int rc = cdm_ynode_expect(p->root, CDM_YMAP, "a pipeline file", err);

@@ -3,12 +3,15 @@
 #include "yaml_tree.h"
 
 #include <errno.h>
+#include <stddef.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 #include <yaml.h>
+
+#include "strset.h"
 
 /* ---- interned file names ---------------------------------------------- */
 
@@ -116,125 +119,377 @@ const char *cdm_ykind_name(cdm_ykind kind)
     return "?";
 }
 
-/* ---- libyaml document -> tree ------------------------------------------- */
-
 static cdm_mark mark_of(const char *file, yaml_mark_t m)
 {
     cdm_mark r = {file, (int)m.line + 1, (int)m.column + 1};
     return r;
 }
 
-static cdm_ynode *convert(yaml_document_t *doc, yaml_node_t *yn, const char *file, int depth, cdm_err *err)
+/* ---- caps on input -------------------------------------------------------- */
+
+/* Each cap, its environment variable and default (docs/reliability.md). */
+static const struct {
+    const char *env;
+    size_t dflt;
+    size_t offset;
+} caps[] = {
+    {"CARDEM_YAML_MAX_BYTES", (size_t)64 << 20, offsetof(cdm_yaml_limits, max_bytes)},
+    {"CARDEM_YAML_MAX_NODES", (size_t)4 << 20, offsetof(cdm_yaml_limits, max_nodes)},
+    {"CARDEM_YAML_MAX_DEPTH", 64, offsetof(cdm_yaml_limits, max_depth)},
+    {"CARDEM_YAML_MAX_ALIAS_NODES", 100000, offsetof(cdm_yaml_limits, max_alias_nodes)},
+};
+
+int cdm_yaml_limits_get(cdm_yaml_limits *lim, cdm_err *err)
 {
-    if (depth > 64) {
-        cdm_err_at(err, CARDEM_EINVAL, mark_of(file, yn->start_mark), "nesting deeper than 64 levels (recursive alias?)");
-        return NULL;
+    for (size_t i = 0; i < sizeof caps / sizeof caps[0]; i++) {
+        size_t *v = (size_t *)((char *)lim + caps[i].offset);
+        *v = caps[i].dflt;
+        const char *s = getenv(caps[i].env);
+        if (!s)
+            continue;
+        char *end = NULL;
+        errno = 0;
+        unsigned long long x = strtoull(s, &end, 10);
+        if (errno || end == s || *end || x == 0 || s[0] == '-')
+            return cdm_errf(err, CARDEM_EINVAL, "%s='%s': give a whole number above 0 (the default is %zu)",
+                            caps[i].env, s, caps[i].dflt);
+        *v = (size_t)x;
     }
-    cdm_mark mark = mark_of(file, yn->start_mark);
-    cdm_ynode *n = NULL;
-    switch (yn->type) {
-    case YAML_SCALAR_NODE:
-        n = node_new(CDM_YSCALAR, mark);
-        if (!n || !(n->value = strndup((const char *)yn->data.scalar.value, yn->data.scalar.length)))
-            goto nomem;
-        n->quoted = yn->data.scalar.style == YAML_SINGLE_QUOTED_SCALAR_STYLE ||
-                    yn->data.scalar.style == YAML_DOUBLE_QUOTED_SCALAR_STYLE;
-        return n;
-    case YAML_SEQUENCE_NODE:
-        n = node_new(CDM_YSEQ, mark);
-        if (!n)
-            goto nomem;
-        for (yaml_node_item_t *it = yn->data.sequence.items.start; it < yn->data.sequence.items.top; it++) {
-            cdm_ynode *c = convert(doc, yaml_document_get_node(doc, *it), file, depth + 1, err);
-            if (!c || cdm_ynode_append(n, c) != 0) {
-                cdm_ynode_free(c);
-                goto fail;
-            }
-        }
-        return n;
-    case YAML_MAPPING_NODE:
-        n = node_new(CDM_YMAP, mark);
-        if (!n)
-            goto nomem;
-        for (yaml_node_pair_t *p = yn->data.mapping.pairs.start; p < yn->data.mapping.pairs.top; p++) {
-            yaml_node_t *k = yaml_document_get_node(doc, p->key);
-            if (k->type != YAML_SCALAR_NODE) {
-                cdm_err_at(err, CARDEM_EINVAL, mark_of(file, k->start_mark), "a key must be a plain name");
-                goto fail;
-            }
-            char *key = strndup((const char *)k->data.scalar.value, k->data.scalar.length);
-            if (!key)
-                goto nomem;
-            if (cdm_ymap_get(n, key)) {
-                cdm_err_at(err, CARDEM_EINVAL, mark_of(file, k->start_mark),
-                           "duplicate key '%s' (each key may appear once in a mapping)", key);
-                free(key);
-                goto fail;
-            }
-            cdm_ynode *c = convert(doc, yaml_document_get_node(doc, p->value), file, depth + 1, err);
-            if (!c) {
-                free(key);
-                goto fail;
-            }
-            c->key = key;
-            c->key_mark = mark_of(file, k->start_mark);
-            if (cdm_ynode_append(n, c) != 0) {
-                cdm_ynode_free(c);
-                goto nomem;
-            }
-        }
-        return n;
-    default:
-        cdm_err_at(err, CARDEM_EINVAL, mark, "empty YAML node");
-        goto fail;
-    }
-nomem:
-    cdm_errf(err, CARDEM_ENOMEM, "out of memory while reading %s", file);
-fail:
-    cdm_ynode_free(n);
-    return NULL;
+    return 0;
 }
 
-static cdm_ynode *load(yaml_parser_t *parser, const char *file, cdm_err *err)
+/* ---- libyaml events -> tree ------------------------------------------------ */
+
+/* The tree is built from the parser's events, one node at a time, so every
+ * cap (nodes, aliases, depth) stops the parse where it is exceeded, before
+ * the rest of the input is read or expanded. */
+
+#define KEYS_LINEAR 16 /* mappings up to this many keys check duplicates by a scan */
+
+typedef struct {
+    cdm_ynode *node;  /* mapping or list being filled */
+    char *key;        /* mapping: the key waiting for its value */
+    cdm_mark key_mark;
+    cdm_strset keys;  /* mapping: its keys, once it has more than KEYS_LINEAR */
+    size_t anchor;    /* index + 1 in the anchors, 0 if none */
+    size_t first;     /* node count when it opened */
+} frame_s;
+
+typedef struct {
+    char *name;
+    const cdm_ynode *node;
+    size_t size;      /* nodes in it, aliases expanded */
+    int open;         /* still being read: an alias to it would recurse */
+} anchor_s;
+
+typedef struct {
+    const char *file;
+    cdm_yaml_limits lim;
+    cdm_err *err;
+    size_t nodes, alias_nodes;
+    frame_s *stack;
+    size_t depth, cap;
+    anchor_s *anchors;
+    size_t n_anchors, cap_anchors;
+    cdm_strset anchor_names;
+    cdm_ynode *root;
+} builder_s;
+
+static int nomem(builder_s *b)
 {
-    yaml_document_t doc;
-    cdm_ynode *tree = NULL;
-    if (!yaml_parser_load(parser, &doc)) {
-        cdm_mark m = mark_of(file, parser->problem_mark);
-        if (parser->context)
-            cdm_err_at(err, CARDEM_EINVAL, m, "malformed YAML: %s %s; check indentation, colons and brackets",
-                       parser->problem ? parser->problem : "error", parser->context);
-        else
-            cdm_err_at(err, CARDEM_EINVAL, m, "malformed YAML: %s; check indentation, colons and brackets",
-                       parser->problem ? parser->problem : "error");
+    return cdm_errf(b->err, CARDEM_ENOMEM, "out of memory while reading %s", b->file);
+}
+
+static int count_nodes(builder_s *b, size_t k, yaml_mark_t at)
+{
+    if (b->nodes + k > b->lim.max_nodes)
+        return cdm_err_at(b->err, CARDEM_EINVAL, mark_of(b->file, at),
+                          "more than %zu YAML nodes (aliases expanded); that cap guards the memory: raise it with "
+                          "CARDEM_YAML_MAX_NODES=N",
+                          b->lim.max_nodes);
+    b->nodes += k;
+    return 0;
+}
+
+/* Is this key already in the mapping of f? Linear for small mappings,
+ * hashed beyond KEYS_LINEAR keys. */
+static int key_seen(builder_s *b, frame_s *f, const char *key, int *seen)
+{
+    cdm_ynode *m = f->node;
+    *seen = 0;
+    if (m->n < KEYS_LINEAR) {
+        for (size_t i = 0; i < m->n; i++)
+            if (strcmp(m->items[i]->key, key) == 0)
+                *seen = 1;
+        return 0;
+    }
+    if (f->keys.n == 0)
+        for (size_t i = 0; i < m->n; i++)
+            if (cdm_strset_add(&f->keys, m->items[i]->key, i, NULL) < 0)
+                return nomem(b);
+    int rc = cdm_strset_add(&f->keys, key, m->n, NULL);
+    if (rc < 0)
+        return nomem(b);
+    *seen = rc == 1;
+    return 0;
+}
+
+/* Give a finished node to its parent (takes ownership). */
+static int attach(builder_s *b, cdm_ynode *c)
+{
+    if (b->depth == 0) {
+        b->root = c;
+        return 0;
+    }
+    frame_s *f = &b->stack[b->depth - 1];
+    if (f->node->kind == CDM_YMAP && !f->key) {
+        int seen = 0, rc = key_seen(b, f, c->value, &seen);
+        if (!rc && seen)
+            rc = cdm_err_at(b->err, CARDEM_EINVAL, c->mark,
+                            "duplicate key '%s' (each key may appear once in a mapping)", c->value);
+        if (!rc) {
+            f->key = c->value;
+            f->key_mark = c->mark;
+            c->value = NULL;
+        }
+        cdm_ynode_free(c);
+        return rc;
+    }
+    if (f->node->kind == CDM_YMAP) {
+        c->key = f->key;
+        c->key_mark = f->key_mark;
+        f->key = NULL;
+    }
+    if (cdm_ynode_append(f->node, c) != 0) {
+        cdm_ynode_free(c);
+        return nomem(b);
+    }
+    return 0;
+}
+
+/* A mapping waiting for a key gets something that is not a plain scalar. */
+static int key_must_be_scalar(builder_s *b, yaml_mark_t at)
+{
+    if (b->depth && b->stack[b->depth - 1].node->kind == CDM_YMAP && !b->stack[b->depth - 1].key)
+        return cdm_err_at(b->err, CARDEM_EINVAL, mark_of(b->file, at), "a key must be a plain name");
+    return 0;
+}
+
+/* Make room for one more element in a doubling array; 0 or CARDEM_ENOMEM. */
+static int grow(void **items, size_t n, size_t *cap, size_t size, size_t first)
+{
+    if (n < *cap)
+        return 0;
+    size_t c = *cap ? 2 * *cap : first;
+    void *p = realloc(*items, c * size);
+    if (!p)
+        return CARDEM_ENOMEM;
+    *items = p;
+    *cap = c;
+    return 0;
+}
+
+static int add_anchor(builder_s *b, const yaml_char_t *name, const cdm_ynode *node, size_t *index)
+{
+    long long i = cdm_strset_find(&b->anchor_names, (const char *)name);
+    if (i < 0) {
+        if (grow((void **)&b->anchors, b->n_anchors, &b->cap_anchors, sizeof *b->anchors, 8))
+            return nomem(b);
+        i = (long long)b->n_anchors;
+        if (!(b->anchors[i].name = strdup((const char *)name)))
+            return nomem(b);
+        if (cdm_strset_add(&b->anchor_names, b->anchors[i].name, (size_t)i, NULL) < 0) {
+            free(b->anchors[i].name);
+            return nomem(b);
+        }
+        b->n_anchors++;
+    } /* else redefined: the later definition holds from here on (YAML 1.1, section 3.2.2.2) */
+    anchor_s *a = &b->anchors[i];
+    a->node = node;
+    a->size = 1;
+    a->open = node->kind != CDM_YSCALAR;
+    *index = (size_t)i + 1;
+    return 0;
+}
+
+static int open_collection(builder_s *b, const yaml_event_t *ev, cdm_ykind kind)
+{
+    int rc = key_must_be_scalar(b, ev->start_mark);
+    if (rc)
+        return rc;
+    if (b->depth + 1 > b->lim.max_depth)
+        return cdm_err_at(b->err, CARDEM_EINVAL, mark_of(b->file, ev->start_mark),
+                          "nesting deeper than %zu levels; raise the cap with CARDEM_YAML_MAX_DEPTH=N",
+                          b->lim.max_depth);
+    size_t first = b->nodes;
+    if ((rc = count_nodes(b, 1, ev->start_mark)))
+        return rc;
+    if (grow((void **)&b->stack, b->depth, &b->cap, sizeof *b->stack, 16))
+        return nomem(b);
+    frame_s *f = &b->stack[b->depth];
+    memset(f, 0, sizeof *f);
+    f->first = first;
+    if (!(f->node = node_new(kind, mark_of(b->file, ev->start_mark))))
+        return nomem(b);
+    b->depth++;
+    const yaml_char_t *anchor =
+        kind == CDM_YMAP ? ev->data.mapping_start.anchor : ev->data.sequence_start.anchor;
+    return anchor ? add_anchor(b, anchor, f->node, &f->anchor) : 0;
+}
+
+static int close_collection(builder_s *b)
+{
+    frame_s *f = &b->stack[--b->depth];
+    if (f->anchor) {
+        b->anchors[f->anchor - 1].open = 0;
+        b->anchors[f->anchor - 1].size = b->nodes - f->first;
+    }
+    cdm_strset_free(&f->keys);
+    return attach(b, f->node);
+}
+
+static int scalar(builder_s *b, const yaml_event_t *ev)
+{
+    int rc = count_nodes(b, 1, ev->start_mark);
+    if (rc)
+        return rc;
+    const char *text = (const char *)ev->data.scalar.value;
+    size_t len = ev->data.scalar.length;
+    if (memchr(text, '\0', len))
+        return cdm_err_at(b->err, CARDEM_EINVAL, mark_of(b->file, ev->start_mark),
+                          "a value holds a NUL character ('\\0'); remove it");
+    cdm_ynode *n = node_new(CDM_YSCALAR, mark_of(b->file, ev->start_mark));
+    if (!n || !(n->value = strndup(text, len))) {
+        cdm_ynode_free(n);
+        return nomem(b);
+    }
+    n->quoted = ev->data.scalar.style == YAML_SINGLE_QUOTED_SCALAR_STYLE ||
+                ev->data.scalar.style == YAML_DOUBLE_QUOTED_SCALAR_STYLE;
+    size_t index = 0;
+    if (ev->data.scalar.anchor && (rc = add_anchor(b, ev->data.scalar.anchor, n, &index))) {
+        cdm_ynode_free(n);
+        return rc;
+    }
+    return attach(b, n);
+}
+
+static int alias(builder_s *b, const yaml_event_t *ev)
+{
+    const char *name = (const char *)ev->data.alias.anchor;
+    cdm_mark at = mark_of(b->file, ev->start_mark);
+    long long i = cdm_strset_find(&b->anchor_names, name);
+    if (i < 0)
+        return cdm_err_at(b->err, CARDEM_EINVAL, at, "alias '*%s' names no anchor '&%s' before it", name, name);
+    const anchor_s *a = &b->anchors[i];
+    if (a->node->kind != CDM_YSCALAR) {
+        int rc = key_must_be_scalar(b, ev->start_mark);
+        if (rc)
+            return rc;
+    }
+    if (a->open)
+        return cdm_err_at(b->err, CARDEM_EINVAL, at, "alias '*%s' stands inside its own anchor (a recursive alias)",
+                          name);
+    if (b->alias_nodes + a->size > b->lim.max_alias_nodes)
+        return cdm_err_at(b->err, CARDEM_EINVAL, at,
+                          "aliases expand to more than %zu nodes; raise the cap with CARDEM_YAML_MAX_ALIAS_NODES=N",
+                          b->lim.max_alias_nodes);
+    int rc = count_nodes(b, a->size, ev->start_mark);
+    if (rc)
+        return rc;
+    b->alias_nodes += a->size;
+    cdm_ynode *c = cdm_ynode_clone(a->node);
+    if (!c)
+        return nomem(b);
+    free(c->key);
+    c->key = NULL;
+    return attach(b, c);
+}
+
+static void builder_free(builder_s *b)
+{
+    for (size_t i = 0; i < b->depth; i++) {
+        cdm_ynode_free(b->stack[i].node);
+        free(b->stack[i].key);
+        cdm_strset_free(&b->stack[i].keys);
+    }
+    /* a frame's node joins its parent only when it closes: each is freed once */
+    free(b->stack);
+    for (size_t i = 0; i < b->n_anchors; i++)
+        free(b->anchors[i].name);
+    free(b->anchors);
+    cdm_strset_free(&b->anchor_names);
+}
+
+static int parse_error(builder_s *b, yaml_parser_t *parser)
+{
+    if (parser->error == YAML_MEMORY_ERROR)
+        return nomem(b);
+    cdm_mark m = mark_of(b->file, parser->problem_mark);
+    if (parser->context)
+        return cdm_err_at(b->err, CARDEM_EINVAL, m, "malformed YAML: %s %s; check indentation, colons and brackets",
+                          parser->problem ? parser->problem : "error", parser->context);
+    return cdm_err_at(b->err, CARDEM_EINVAL, m, "malformed YAML: %s; check indentation, colons and brackets",
+                      parser->problem ? parser->problem : "error");
+}
+
+static cdm_ynode *load(yaml_parser_t *parser, const char *file, const cdm_yaml_limits *lim, cdm_err *err)
+{
+    builder_s b = {.file = file, .lim = *lim, .err = err};
+    int rc = 0, documents = 0, done = 0;
+    while (!rc && !done) {
+        yaml_event_t ev;
+        if (!yaml_parser_parse(parser, &ev)) {
+            rc = parse_error(&b, parser);
+            break;
+        }
+        switch (ev.type) {
+        case YAML_DOCUMENT_START_EVENT:
+            if (++documents > 1) {
+                cdm_mark m = {file, (int)ev.start_mark.line + 1, 1};
+                rc = cdm_err_at(err, CARDEM_EINVAL, m, "more than one YAML document ('---'); keep one per file");
+            }
+            break;
+        case YAML_SEQUENCE_START_EVENT:
+            rc = open_collection(&b, &ev, CDM_YSEQ);
+            break;
+        case YAML_MAPPING_START_EVENT:
+            rc = open_collection(&b, &ev, CDM_YMAP);
+            break;
+        case YAML_SEQUENCE_END_EVENT:
+        case YAML_MAPPING_END_EVENT:
+            rc = close_collection(&b);
+            break;
+        case YAML_SCALAR_EVENT:
+            rc = scalar(&b, &ev);
+            break;
+        case YAML_ALIAS_EVENT:
+            rc = alias(&b, &ev);
+            break;
+        case YAML_STREAM_END_EVENT:
+            done = 1;
+            break;
+        default:
+            break;
+        }
+        yaml_event_delete(&ev);
+    }
+    builder_free(&b);
+    if (!rc && !b.root) {
+        cdm_mark m = {file, 0, 0};
+        rc = cdm_err_at(err, CARDEM_EINVAL, m, "the file is empty; it must hold a YAML mapping");
+    }
+    if (rc) {
+        cdm_ynode_free(b.root);
         return NULL;
     }
-    yaml_node_t *root = yaml_document_get_root_node(&doc);
-    if (!root) {
-        cdm_mark m = {file, 0, 0};
-        cdm_err_at(err, CARDEM_EINVAL, m, "the file is empty; it must hold a YAML mapping");
-    } else {
-        tree = convert(&doc, root, file, 0, err);
-    }
-    yaml_document_delete(&doc);
-    if (tree) {
-        yaml_document_t extra;
-        if (yaml_parser_load(parser, &extra)) {
-            int more = yaml_document_get_root_node(&extra) != NULL;
-            yaml_document_delete(&extra);
-            if (more) {
-                cdm_mark m = {file, 0, 0};
-                cdm_err_at(err, CARDEM_EINVAL, m, "more than one YAML document ('---'); keep one per file");
-                cdm_ynode_free(tree);
-                return NULL;
-            }
-        }
-    }
-    return tree;
+    return b.root;
 }
 
 char *cdm_read_text_file(const char *path, size_t *len, cdm_err *err)
 {
+    cdm_yaml_limits lim;
+    if (cdm_yaml_limits_get(&lim, err))
+        return NULL;
     FILE *f = fopen(path, "rb");
     if (!f) {
         cdm_errf(err, CARDEM_ENOTFOUND, "%s: cannot open: %s", path, strerror(errno));
@@ -242,7 +497,7 @@ char *cdm_read_text_file(const char *path, size_t *len, cdm_err *err)
     }
     size_t cap = 4096, n = 0;
     char *buf = malloc(cap);
-    while (buf) {
+    while (buf && n <= lim.max_bytes) {
         n += fread(buf + n, 1, cap - n - 1, f);
         if (n < cap - 1)
             break;
@@ -257,6 +512,12 @@ char *cdm_read_text_file(const char *path, size_t *len, cdm_err *err)
     }
     int bad = ferror(f);
     fclose(f);
+    if (buf && !bad && n > lim.max_bytes) {
+        free(buf);
+        cdm_errf(err, CARDEM_EINVAL, "%s: larger than %zu bytes, the cap on an input file; raise it with "
+                 "CARDEM_YAML_MAX_BYTES=N", path, lim.max_bytes);
+        return NULL;
+    }
     if (!buf || bad) {
         free(buf);
         cdm_errf(err, bad ? CARDEM_EIO : CARDEM_ENOMEM, "%s: cannot read", path);
@@ -268,25 +529,50 @@ char *cdm_read_text_file(const char *path, size_t *len, cdm_err *err)
     return buf;
 }
 
-cdm_ynode *cdm_yaml_load_string(const char *text, const char *name, cdm_err *err)
+cdm_ynode *cdm_yaml_load_buffer(const char *text, size_t len, const char *name, cdm_err *err)
 {
+    cdm_yaml_limits lim;
+    if (cdm_yaml_limits_get(&lim, err))
+        return NULL;
+    const char *nul = memchr(text, '\0', len);
+    if (nul) {
+        cdm_mark m = {cdm_intern(name), 1, 1};
+        for (const char *c = text; c < nul; c++, m.col++)
+            if (*c == '\n') {
+                m.line++;
+                m.col = 0;
+            }
+        cdm_err_at(err, CARDEM_EINVAL, m, "a NUL byte: a pipeline is text (is this a binary file?); remove it");
+        return NULL;
+    }
+    if (len > lim.max_bytes) {
+        cdm_errf(err, CARDEM_EINVAL, "%s: larger than %zu bytes, the cap on an input file; raise it with "
+                 "CARDEM_YAML_MAX_BYTES=N", name, lim.max_bytes);
+        return NULL;
+    }
     yaml_parser_t parser;
     if (!yaml_parser_initialize(&parser)) {
         cdm_errf(err, CARDEM_ENOMEM, "cannot initialise the YAML parser");
         return NULL;
     }
-    yaml_parser_set_input_string(&parser, (const unsigned char *)text, strlen(text));
-    cdm_ynode *t = load(&parser, cdm_intern(name), err);
+    yaml_parser_set_input_string(&parser, (const unsigned char *)text, len);
+    cdm_ynode *t = load(&parser, cdm_intern(name), &lim, err);
     yaml_parser_delete(&parser);
     return t;
 }
 
+cdm_ynode *cdm_yaml_load_string(const char *text, const char *name, cdm_err *err)
+{
+    return cdm_yaml_load_buffer(text, strlen(text), name, err);
+}
+
 cdm_ynode *cdm_yaml_load_file(const char *path, cdm_err *err)
 {
-    char *text = cdm_read_text_file(path, NULL, err);
+    size_t len = 0;
+    char *text = cdm_read_text_file(path, &len, err);
     if (!text)
         return NULL;
-    cdm_ynode *t = cdm_yaml_load_string(text, path, err);
+    cdm_ynode *t = cdm_yaml_load_buffer(text, len, path, err);
     free(text);
     return t;
 }

@@ -27,6 +27,19 @@ typedef struct cdm_ynode {
 cdm_ynode *cdm_yaml_load_file(const char *path, cdm_err *err);
 /** Parse text; `name` is used as the file in marks. */
 cdm_ynode *cdm_yaml_load_string(const char *text, const char *name, cdm_err *err);
+/** Parse len bytes of text (a NUL byte among them is refused, with its line). */
+cdm_ynode *cdm_yaml_load_buffer(const char *text, size_t len, const char *name, cdm_err *err);
+
+/** Caps on YAML input, enforced while parsing (docs/reliability.md). Each
+ *  has a default and an environment variable that replaces it. */
+typedef struct {
+    size_t max_bytes;       /**< bytes in one file (CARDEM_YAML_MAX_BYTES, 64 MiB) */
+    size_t max_nodes;       /**< nodes, aliases expanded (CARDEM_YAML_MAX_NODES, 4,194,304) */
+    size_t max_depth;       /**< nesting levels (CARDEM_YAML_MAX_DEPTH, 64) */
+    size_t max_alias_nodes; /**< nodes made by expanding aliases (CARDEM_YAML_MAX_ALIAS_NODES, 100,000) */
+} cdm_yaml_limits;
+/** The caps in force; CARDEM_EINVAL with err set when a variable is not a whole number above 0. */
+int cdm_yaml_limits_get(cdm_yaml_limits *lim, cdm_err *err);
 /** Free a tree. */
 void cdm_ynode_free(cdm_ynode *node);
 /** Deep copy. */
@@ -59,7 +72,7 @@ int cdm_yscalar_string(const cdm_ynode *node, const char *what, const char **out
  *  plain null value (~ or null) removes the entry. */
 int cdm_yaml_set(cdm_ynode *root, const char *assignment, cdm_err *err);
 
-/** Whole file into a NUL-terminated buffer; NULL with err set. */
+/** Whole file into a NUL-terminated buffer (at most the max_bytes cap); NULL with err set. */
 char *cdm_read_text_file(const char *path, size_t *len, cdm_err *err);
 
 /** Intern a file name so marks can point at it for the program's life. */

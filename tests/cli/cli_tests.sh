@@ -75,6 +75,50 @@ bad_input)
   expect_bad repeated-probe-field "--set probes.0.fields:1:6: probes\[0\].fields lists 'Vm' twice" \
     run "$tmp/good.yaml" --set 'probes.0.fields=[Vm, Vm]'
   ;;
+hostile_input)
+  # Input built to hurt (docs/reliability.md): each refused quickly with a
+  # one-line error, exit 2 and no output file; none of it reaches a run.
+  write_good
+  # a NUL byte before probes: once silently truncated the pipeline
+  "$py" -c "import sys; t = open(sys.argv[1], 'rb').read(); open(sys.argv[2], 'wb').write(t.replace(b'probes:', b'#\0\nprobes:'))" \
+    "$tmp/good.yaml" "$tmp/nul.yaml"
+  expect_bad nul-byte "nul\.yaml:7:2: a NUL byte" run "$tmp/nul.yaml"
+  # a million open brackets: refused at level 65 while parsing, not after
+  "$py" -c "import sys; open(sys.argv[1], 'w').write('[' * 1000000)" "$tmp/deep.yaml"
+  expect_bad deep-nesting "deep\.yaml:1:65: nesting deeper than 64 levels.*CARDEM_YAML_MAX_DEPTH" \
+    check "$tmp/deep.yaml"
+  # ten levels of ten aliases (10^10 nodes expanded)
+  "$py" - "$tmp/laughs.yaml" <<'PY'
+import sys
+lines = ["l0: &l0 [ha]"] + ["l%d: &l%d [%s]" % (i, i, ", ".join(["*l%d" % (i - 1)] * 10)) for i in range(1, 10)]
+open(sys.argv[1], "w").write("\n".join(lines) + "\n")
+PY
+  expect_bad billion-laughs "laughs\.yaml:[0-9]+:[0-9]+: aliases expand to more than 100000 nodes.*CARDEM_YAML_MAX_ALIAS_NODES" \
+    check "$tmp/laughs.yaml"
+  # 10 million list items: the node cap, and with the cap raised out of
+  # memory under a 400 MB limit, reported as such (it once said "ok")
+  "$py" -c "import sys; open(sys.argv[1], 'w').write('a: [' + '1,' * 10000000 + '1]\n')" "$tmp/big.yaml"
+  expect_bad node-cap "big\.yaml:1:[0-9]+: more than 4194304 YAML nodes.*CARDEM_YAML_MAX_NODES" check "$tmp/big.yaml"
+  (ulimit -v 400000; CARDEM_YAML_MAX_NODES=100000000 "$cardem" check "$tmp/big.yaml" > "$tmp/stdout" 2> "$tmp/stderr")
+  rc=$?
+  [ $rc -ne 0 ] || fail "out of memory reported success: $(cat "$tmp/stdout")"
+  grep -q "out of memory while reading $tmp/big.yaml" "$tmp/stderr" || fail "out of memory: stderr '$(cat "$tmp/stderr")'"
+  echo "ok: out-of-memory: exit $rc: $(cat "$tmp/stderr")"
+  CARDEM_YAML_MAX_NODES=lots expect_bad bad-cap "CARDEM_YAML_MAX_NODES='lots': give a whole number above 0" \
+    check "$tmp/good.yaml"
+  # 400,000 stimuli, the last a duplicate name: found in linear time (the
+  # quadratic check took ~8 min, beyond this test's timeout); the good file is accepted
+  "$py" - "$tmp" <<'PY'
+import sys
+head = open(sys.argv[1] + "/good.yaml").read().split("stimuli:")[0] + "stimuli:\n"
+items = "".join("  - {name: s%d, t_ms: 1, duration_ms: 2, amplitude_nA: 2}\n" % i for i in range(400000))
+open(sys.argv[1] + "/many.yaml", "w").write(head + items)
+open(sys.argv[1] + "/many_dup.yaml", "w").write(head + items + "  - {name: s7, t_ms: 1, duration_ms: 2, amplitude_nA: 2}\n")
+PY
+  timeout 60 "$cardem" check "$tmp/many.yaml" > /dev/null || fail "400,000 stimuli: not checked within 60 s"
+  expect_bad many-stimuli-duplicate "many_dup\.yaml:400006:5: stimuli\[400000\]: a stimulus named 's7' already exists" \
+    check "$tmp/many_dup.yaml"
+  ;;
 tissue_bad_input)
   # the gap_junction conformance scene: 20 x 24 fibres, S1 to rows 18-23
   g="$src/pipelines/modules/gap_junction.yaml"

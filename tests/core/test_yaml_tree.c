@@ -477,6 +477,162 @@ START_TEST(set_malformed)
 }
 END_TEST
 
+/* ---- aliases and caps on input (docs/reliability.md) -------------------- */
+
+#include <stdlib.h>
+#include <time.h>
+
+START_TEST(parse_aliases)
+{
+    cdm_ynode *r = parse_ok("a: &x {p: 1, q: [2, 3]}\n"
+                            "b: *x\n"
+                            "c: &s hello\n"
+                            "d: [*s, *s]\n"
+                            "a2: &x 7\n"
+                            "e: *x\n");
+    cdm_ynode *b = cdm_ymap_get(r, "b");
+    ck_assert_int_eq(b->kind, CDM_YMAP);
+    ck_assert_str_eq(b->key, "b");
+    ck_assert_str_eq(cdm_ymap_get(b, "p")->value, "1");
+    ck_assert_uint_eq(cdm_ymap_get(b, "q")->n, 2);
+    cdm_ynode *d = cdm_ymap_get(r, "d");
+    ck_assert_uint_eq(d->n, 2);
+    ck_assert_str_eq(d->items[1]->value, "hello");
+    ck_assert_ptr_null(d->items[1]->key);
+    /* a redefined anchor holds from its new definition on */
+    ck_assert_str_eq(cdm_ymap_get(r, "e")->value, "7");
+    cdm_ynode_free(r);
+    parse_refused("a: *nothing\n", 1, 4, "names no anchor '&nothing'");
+    parse_refused("a: &x [1, *x]\n", 1, 11, "recursive alias");
+    parse_refused("a: &x [1]\n*x : 2\n", 2, 1, "a key must be a plain name");
+}
+END_TEST
+
+/* n levels of ten aliases each: 10^n nodes once expanded ("billion laughs"). */
+static char *laughs(int levels)
+{
+    char *t = malloc(4096);
+    size_t k = (size_t)sprintf(t, "l0: &l0 [ha]\n");
+    for (int i = 1; i < levels; i++) {
+        k += (size_t)sprintf(t + k, "l%d: &l%d [", i, i);
+        for (int j = 0; j < 10; j++)
+            k += (size_t)sprintf(t + k, "%s*l%d", j ? ", " : "", i - 1);
+        k += (size_t)sprintf(t + k, "]\n");
+    }
+    return t;
+}
+
+START_TEST(cap_alias_expansion)
+{
+    char *t = laughs(10);
+    cdm_err err;
+    ck_assert_ptr_null(parse(t, &err));
+    ck_assert_int_eq(err.status, CARDEM_EINVAL);
+    tu_assert_has(err.msg, "aliases expand to more than 100000 nodes");
+    tu_assert_has(err.msg, "CARDEM_YAML_MAX_ALIAS_NODES=N");
+    free(t);
+    t = laughs(4); /* 1,111 nodes of aliases: fine */
+    cdm_ynode_free(parse_ok(t));
+    setenv("CARDEM_YAML_MAX_ALIAS_NODES", "1000", 1);
+    ck_assert_ptr_null(parse(t, &err));
+    tu_assert_has(err.msg, "more than 1000 nodes");
+    setenv("CARDEM_YAML_MAX_ALIAS_NODES", "ten", 1);
+    ck_assert_ptr_null(parse(t, &err));
+    tu_assert_has(err.msg, "CARDEM_YAML_MAX_ALIAS_NODES='ten': give a whole number above 0");
+    unsetenv("CARDEM_YAML_MAX_ALIAS_NODES");
+    free(t);
+}
+END_TEST
+
+START_TEST(cap_nodes)
+{
+    char t[4096] = "a: [";
+    for (int i = 0; i < 300; i++)
+        strcat(t, i ? ", 1" : "1");
+    strcat(t, "]\n");
+    cdm_ynode_free(parse_ok(t));
+    setenv("CARDEM_YAML_MAX_NODES", "200", 1);
+    cdm_err err;
+    ck_assert_ptr_null(parse(t, &err));
+    ck_assert_int_eq(err.status, CARDEM_EINVAL);
+    tu_assert_has(err.msg, "more than 200 YAML nodes");
+    tu_assert_has(err.msg, "CARDEM_YAML_MAX_NODES=N");
+    unsetenv("CARDEM_YAML_MAX_NODES");
+}
+END_TEST
+
+START_TEST(cap_depth)
+{
+    /* a million open brackets: refused at level 65, before the rest is read */
+    size_t n = 1000000;
+    char *t = malloc(n + 1);
+    memset(t, '[', n);
+    t[n] = '\0';
+    cdm_err err;
+    ck_assert_ptr_null(parse(t, &err));
+    tu_assert_at(err.msg, "t.yaml", 1, 65);
+    tu_assert_has(err.msg, "nesting deeper than 64 levels");
+    tu_assert_has(err.msg, "CARDEM_YAML_MAX_DEPTH=N");
+    free(t);
+    cdm_ynode_free(parse_ok("a: [[[[1]]]]\n"));
+    setenv("CARDEM_YAML_MAX_DEPTH", "3", 1);
+    parse_refused("a: [[[[1]]]]\n", 1, 6, "nesting deeper than 3 levels");
+    unsetenv("CARDEM_YAML_MAX_DEPTH");
+}
+END_TEST
+
+START_TEST(nul_byte_refused)
+{
+    const char t[] = "a: 1\n#\0\nprobes: [1]\n";
+    cdm_err err = {0};
+    ck_assert_ptr_null(cdm_yaml_load_buffer(t, sizeof t - 1, "t.yaml", &err));
+    ck_assert_int_eq(err.status, CARDEM_EINVAL);
+    tu_assert_at(err.msg, "t.yaml", 2, 2);
+    tu_assert_has(err.msg, "a NUL byte");
+    parse_refused("a: \"x\\0y\"\n", 1, 4, "NUL character");
+}
+END_TEST
+
+/* A mapping of n keys k0..k{n-1}, then one more key (a duplicate of k0 when dup). */
+static char *many_keys(size_t n, int dup)
+{
+    char *t = malloc(n * 24 + 64), *p = t;
+    for (size_t i = 0; i < n; i++)
+        p += sprintf(p, "k%zu: %zu\n", i, i);
+    sprintf(p, dup ? "k0: again\n" : "end: 1\n");
+    return t;
+}
+
+static double parse_seconds(const char *t)
+{
+    double best = 1e9;
+    for (int r = 0; r < 5; r++) {
+        struct timespec a, b;
+        clock_gettime(CLOCK_MONOTONIC, &a);
+        cdm_ynode_free(parse_ok(t));
+        clock_gettime(CLOCK_MONOTONIC, &b);
+        double s = (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
+        best = s < best ? s : best;
+    }
+    return best;
+}
+
+START_TEST(parse_time_linear)
+{
+    /* duplicate keys of a large mapping found (hashed) ... */
+    char *t = many_keys(50000, 1);
+    parse_refused(t, 50001, 1, "duplicate key 'k0'");
+    free(t);
+    /* ... and 10x the keys take < 20x the time (quadratic would be 100x) */
+    char *small = many_keys(20000, 0), *large = many_keys(200000, 0);
+    double ts = parse_seconds(small), tl = parse_seconds(large);
+    fprintf(stderr, "parse_time_linear: %.4f s / %.4f s\n", tl, ts);
+    ck_assert_msg(tl < 20 * ts, "200,000 keys %.4f s against 20,000 keys %.4f s: %.1fx", tl, ts, tl / ts);
+    free(small);
+    free(large);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("yaml_tree");
@@ -486,6 +642,14 @@ int main(void)
     tcase_add_test(tc, parse_duplicate_keys);
     tcase_add_test(tc, parse_empty_and_multi);
     tcase_add_test(tc, parse_file);
+    tcase_add_test(tc, parse_aliases);
+    tcase_add_test(tc, nul_byte_refused);
+    suite_add_tcase(s, tc);
+    tc = tu_tcase("caps", 60);
+    tcase_add_test(tc, cap_alias_expansion);
+    tcase_add_test(tc, cap_nodes);
+    tcase_add_test(tc, cap_depth);
+    tcase_add_test(tc, parse_time_linear);
     suite_add_tcase(s, tc);
     tc = tu_tcase("scalars", 10);
     tcase_add_test(tc, scalar_double_units);
