@@ -82,20 +82,30 @@ int cdm_checkpoint_write(cdm_sim *sim, const char *path, cdm_err *err)
 static int read_array(hid_t g, const char *name, double *v, size_t n, const char *path, const char *what,
                       cdm_err *err)
 {
-    if (H5Lexists(g, name, H5P_DEFAULT) <= 0)
+    htri_t there = H5Lexists(g, name, H5P_DEFAULT);
+    if (there < 0)
+        return cdm_errf(err, CARDEM_ESTATE, "%s: %s '%s' cannot be read: the checkpoint is damaged; restore from an "
+                        "earlier one", path, what, name);
+    if (there == 0)
         return cdm_errf(err, CARDEM_ESTATE, "%s: checkpoint has no %s '%s'; it was written by another pipeline", path,
                         what, name);
     hid_t d = H5Dopen2(g, name, H5P_DEFAULT);
-    hid_t s = H5Dget_space(d);
-    hssize_t have = H5Sget_simple_extent_npoints(s);
-    H5Sclose(s);
+    hid_t s = d < 0 ? H5I_INVALID_HID : H5Dget_space(d);
+    hssize_t have = s < 0 ? -1 : H5Sget_simple_extent_npoints(s);
+    if (s >= 0)
+        H5Sclose(s);
     int rc = 0;
-    if (have != (hssize_t)n)
+    if (have < 0)
+        rc = cdm_errf(err, CARDEM_ESTATE, "%s: %s '%s' cannot be read: the checkpoint is damaged; restore from an "
+                      "earlier one", path, what, name);
+    else if (have != (hssize_t)n)
         rc = cdm_errf(err, CARDEM_ESTATE, "%s: %s '%s' has %lld values in the checkpoint, %zu here", path, what, name,
                       (long long)have, n);
     else if (H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) < 0)
-        rc = cdm_errf(err, CARDEM_EIO, "%s: cannot read %s '%s'", path, what, name);
-    H5Dclose(d);
+        rc = cdm_errf(err, CARDEM_ESTATE, "%s: %s '%s' cannot be read: the checkpoint is damaged; restore from an "
+                      "earlier one", path, what, name);
+    if (d >= 0)
+        H5Dclose(d);
     return rc;
 }
 
@@ -197,6 +207,10 @@ int cdm_checkpoint_read(cdm_sim *sim, const char *path, cdm_err *err)
             else if (ns != (double)in->n_states)
                 rc = cdm_errf(err, CARDEM_ESTATE, "%s: %s has %g states in the checkpoint, %zu here", path, in->name,
                               ns, in->n_states);
+            else if (strcmp(vname, in->mod.desc->version) != 0)
+                /* restored, but never silently: the run is not the checkpoint's module */
+                fprintf(stderr, "cardem: note: %s: %s was %s %s in the checkpoint, is %s now (same major version: "
+                        "restored)\n", path, in->name, mname, vname, in->mod.desc->version);
             for (size_t a = 0; a < in->n_states && !rc; a++)
                 rc = read_array(g, in->states[a].name, in->states[a].data, in->states[a].length, path, "state", err);
             H5Gclose(g);

@@ -130,6 +130,8 @@ static int get_string_list(const cdm_ynode *n, const char *what, char ***out, cd
         const cdm_ynode *it = n->kind == CDM_YSEQ ? n->items[i] : n;
         const char *s;
         int rc = cdm_yscalar_string(it, what, &s, err);
+        if (!rc && n->kind != CDM_YSEQ && strchr(s, ','))
+            rc = cdm_err_at(err, CARDEM_EINVAL, it->mark, "%s: '%s' is one value; write a list: [%s]", what, s, s);
         if (rc) {
             cdm_strv_free(v);
             free(mk);
@@ -200,6 +202,10 @@ static int check_whole_steps(const cdm_ynode *map, const char *key, double ms, d
     if (ms > 0 && fabs(steps - round(steps)) > 1e-6 * fmax(1.0, steps))
         return cdm_err_at(err, CARDEM_EINVAL, cdm_ymap_get(map, key)->mark,
                           "%s.%s = %g is not a whole number of steps of dt_ms = %g", what, key, ms, dt_ms);
+    if (ms > 0 && round(steps) < 1)
+        return cdm_err_at(err, CARDEM_EINVAL, cdm_ymap_get(map, key)->mark,
+                          "%s.%s = %g ms is shorter than one step (dt_ms = %g); give a whole number of steps", what,
+                          key, ms, dt_ms);
     return 0;
 }
 

@@ -2,12 +2,15 @@
  * stage, parameters resolved (defaults < params files < inline < --set),
  * populations checked to cover each stage's cells exactly once, fields
  * linked (one writer per cell, matching units), instances created. */
+#include <limits.h>
 #include <math.h>
 #include <omp.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "params.h"
 #include "sim_impl.h"
@@ -417,10 +420,65 @@ static int check_probes(cdm_sim *sim, cdm_err *err)
     return 0;
 }
 
+/* path made absolute and reduced lexically ("a/./b" and "a/x/../b" are
+ * "a/b"), for files that do not exist yet. */
+static void lexical_path(const char *path, char *out, size_t len)
+{
+    char buf[PATH_MAX];
+    if (path[0] == '/' || !getcwd(buf, sizeof buf))
+        snprintf(buf, sizeof buf, "%s", path);
+    else
+        snprintf(buf + strlen(buf), sizeof buf - strlen(buf), "/%s", path);
+    size_t n = 0;
+    out[0] = '\0';
+    for (char *save = NULL, *part = strtok_r(buf, "/", &save); part; part = strtok_r(NULL, "/", &save)) {
+        if (strcmp(part, ".") == 0)
+            continue;
+        if (strcmp(part, "..") == 0) {
+            while (n > 0 && out[--n] != '/')
+                ;
+            out[n] = '\0';
+            continue;
+        }
+        n += (size_t)snprintf(out + n, n < len ? len - n : 0, "/%s", part);
+    }
+}
+
+/* Do paths a and b name one file? The same inode when both exist, else
+ * the same path once reduced. */
+static int same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    if (stat(a, &sa) == 0 && stat(b, &sb) == 0)
+        return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+    char la[PATH_MAX], lb[PATH_MAX];
+    lexical_path(a, la, sizeof la);
+    lexical_path(b, lb, sizeof lb);
+    return strcmp(la, lb) == 0;
+}
+
+/* The output, the checkpoint and the restored checkpoint are three files:
+ * one given twice would be destroyed by the other's writer. */
+static int distinct_files(cdm_sim *sim, cdm_err *err)
+{
+    const char *o = sim->opt.output_file ? sim->opt.output_file : sim->p->output.file;
+    const char *c = sim->opt.checkpoint_file, *r = sim->opt.restore_file;
+    if (o && c && same_file(o, c))
+        return cdm_errf(err, CARDEM_EINVAL, "--checkpoint %s is the output file; give the checkpoint its own file "
+                        "(the default is OUTPUT.ckpt.h5)", c);
+    if (o && r && same_file(o, r))
+        return cdm_errf(err, CARDEM_EINVAL, "--restore %s is the output file; write the restored run to another "
+                        "file (--output)", r);
+    return 0;
+}
+
 /* --checkpoint-every must fall on steps; the file defaults to OUTPUT.ckpt.h5. */
 static int checkpoint_options(cdm_sim *sim, cdm_err *err)
 {
     double every = sim->opt.checkpoint_every_ms, dt = sim->p->dt_ms;
+    int rc = distinct_files(sim, err);
+    if (rc)
+        return rc;
     if (every <= 0)
         return 0;
     double steps = every / dt;
@@ -440,6 +498,23 @@ static int checkpoint_options(cdm_sim *sim, cdm_err *err)
 
 /* ---- build -------------------------------------------------------------- */
 
+/* Threads: --threads, else OMP_NUM_THREADS (its first number: OpenMP 5.2,
+ * section 21.1.2, allows a list per nesting level), else every core. */
+static int thread_count(const cdm_run_options *opt, int *threads, cdm_err *err)
+{
+    *threads = opt->threads > 0 ? opt->threads : omp_get_num_procs();
+    const char *env = getenv("OMP_NUM_THREADS");
+    if (opt->threads > 0 || !env || !*env)
+        return 0;
+    char *end = NULL;
+    long n = strtol(env, &end, 10);
+    if (end == env || (*end && *end != ',') || n < 1 || n > 1024)
+        return cdm_errf(err, CARDEM_EINVAL, "OMP_NUM_THREADS='%s': give a whole number from 1 to 1024, or unset it "
+                        "(--threads N takes precedence)", env);
+    *threads = (int)n;
+    return 0;
+}
+
 int cdm_sim_build(cdm_sim **out, cdm_pipeline *p, const cdm_modpath *mp, const cdm_run_options *opt, cdm_err *err)
 {
     cdm_sim *sim = calloc(1, sizeof *sim);
@@ -449,9 +524,11 @@ int cdm_sim_build(cdm_sim **out, cdm_pipeline *p, const cdm_modpath *mp, const c
     sim->p = p;
     sim->opt = *opt;
     sim->err = err;
-    sim->threads = opt->threads > 0 ? opt->threads : omp_get_num_procs();
+    int rc = thread_count(opt, &sim->threads, err);
+    if (rc)
+        return rc;
     sim->n_cells = p->tissue.n_cells;
-    int rc = cdm_tissue_build(&p->tissue, &sim->tissue, err);
+    rc = cdm_tissue_build(&p->tissue, &sim->tissue, err);
     if (rc)
         return rc;
     sim->x_um = cdm_tissue_view(sim->tissue)->x_um;

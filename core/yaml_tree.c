@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <yaml.h>
 
 #include "strset.h"
@@ -493,6 +494,12 @@ char *cdm_read_text_file(const char *path, size_t *len, cdm_err *err)
     FILE *f = fopen(path, "rb");
     if (!f) {
         cdm_errf(err, CARDEM_ENOTFOUND, "%s: cannot open: %s", path, strerror(errno));
+        return NULL;
+    }
+    struct stat st;
+    if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+        fclose(f);
+        cdm_errf(err, CARDEM_ENOTFOUND, "%s: is a directory; give a YAML file", path);
         return NULL;
     }
     size_t cap = 4096, n = 0;

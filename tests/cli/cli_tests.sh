@@ -104,6 +104,8 @@ PY
   [ $rc -ne 0 ] || fail "out of memory reported success: $(cat "$tmp/stdout")"
   grep -q "out of memory while reading $tmp/big.yaml" "$tmp/stderr" || fail "out of memory: stderr '$(cat "$tmp/stderr")'"
   echo "ok: out-of-memory: exit $rc: $(cat "$tmp/stderr")"
+  CARDEM_YAML_MAX_BYTES=100 expect_bad byte-cap "good\.yaml: larger than 100 bytes, the cap on an input file; raise it with CARDEM_YAML_MAX_BYTES=N" \
+    check "$tmp/good.yaml"
   CARDEM_YAML_MAX_NODES=lots expect_bad bad-cap "CARDEM_YAML_MAX_NODES='lots': give a whole number above 0" \
     check "$tmp/good.yaml"
   # 400,000 stimuli, the last a duplicate name: found in linear time (the
@@ -118,6 +120,46 @@ PY
   timeout 60 "$cardem" check "$tmp/many.yaml" > /dev/null || fail "400,000 stimuli: not checked within 60 s"
   expect_bad many-stimuli-duplicate "many_dup\.yaml:400006:5: stimuli\[400000\]: a stimulus named 's7' already exists" \
     check "$tmp/many_dup.yaml"
+  ;;
+run_faults)
+  # Faults found by attacking cardem (docs/reliability.md, F1, F2, F7)
+  write_good
+  f=$(variant tiny_probe 's/fields: \[Vm\]}/fields: [Vm], every_ms: 1e-9}/')
+  expect_bad probe-every-below-a-step "tiny_probe\.yaml:8:[0-9]+: probes\[0\]\.every_ms = 1e-09 ms is shorter than one step" run "$f"
+  f=$(variant tiny_snap "s|output: {file: \(.*\)}|output: {file: \1, snapshot_every_ms: 1e-9, snapshot_fields: [Vm]}|")
+  expect_bad snapshot-every-below-a-step "tiny_snap\.yaml:9:[0-9]+: output\.snapshot_every_ms = 1e-09 ms is shorter than one step" run "$f"
+  mkdir -p "$tmp/out"
+  expect_bad checkpoint-is-output "--checkpoint $tmp/out/\.\./out/run\.h5 is the output file" \
+    run "$tmp/good.yaml" --checkpoint "$tmp/out/../out/run.h5"
+  "$cardem" run "$tmp/good.yaml" --output "$tmp/first.h5" --checkpoint "$tmp/first.ckpt.h5" > /dev/null 2>&1 \
+    || fail "the good pipeline does not run"
+  expect_bad restore-is-output "--restore $tmp/first\.ckpt\.h5 is the output file" \
+    run "$tmp/good.yaml" --set time.duration_ms=40 --restore "$tmp/first.ckpt.h5" --output "$tmp/first.ckpt.h5"
+  [ -s "$tmp/first.ckpt.h5" ] || fail "restore-is-output: the checkpoint was damaged"
+  expect_bad directory-pipeline "$tmp: is a directory; give a YAML file" run "$tmp"
+  expect_bad scalar-with-commas "--set probes\.0\.fields:1:1: probes\[0\]\.fields: 'Vm, I_stim' is one value; write a list: \[Vm, I_stim\]" \
+    run "$tmp/good.yaml" --set 'probes.0.fields=Vm, I_stim'
+  # OMP_NUM_THREADS is honoured when --threads is absent, refused when malformed
+  OMP_NUM_THREADS=1 "$cardem" run "$tmp/good.yaml" --output "$tmp/omp.h5" > /dev/null 2>&1 || fail "OMP_NUM_THREADS=1 run"
+  th=$("$py" -c "import h5py, sys; print(int(h5py.File(sys.argv[1], 'r')['meta'].attrs['threads']))" "$tmp/omp.h5")
+  [ "$th" = 1 ] || fail "OMP_NUM_THREADS=1: the run used $th threads"
+  rm -rf "$tmp/out"
+  OMP_NUM_THREADS=zero "$cardem" run "$tmp/good.yaml" > "$tmp/stdout" 2> "$tmp/stderr"
+  [ $? -eq 2 ] || fail "OMP_NUM_THREADS=zero: not refused"
+  grep -q "OMP_NUM_THREADS='zero': give a whole number" "$tmp/stderr" || fail "OMP_NUM_THREADS=zero: $(cat "$tmp/stderr")"
+  [ ! -e "$tmp/out/run.h5" ] || fail "OMP_NUM_THREADS=zero: an output file was created"
+  # a damaged checkpoint: truncated, or its second half zeroed, is named damaged (not "written by another pipeline")
+  "$py" - "$tmp/first.ckpt.h5" "$tmp" <<'PY'
+import sys
+d = bytearray(open(sys.argv[1], "rb").read())
+open(sys.argv[2] + "/cut.ckpt.h5", "wb").write(d[: len(d) // 2])
+d[len(d) // 2:] = bytes(len(d) - len(d) // 2)
+open(sys.argv[2] + "/zero.ckpt.h5", "wb").write(d)
+PY
+  expect_bad truncated-checkpoint "cut\.ckpt\.h5: not an HDF5 checkpoint|cut\.ckpt\.h5: .*damaged" \
+    run "$tmp/good.yaml" --set time.duration_ms=40 --restore "$tmp/cut.ckpt.h5"
+  expect_bad zeroed-checkpoint "zero\.ckpt\.h5: .*damaged; restore from an earlier one" \
+    run "$tmp/good.yaml" --set time.duration_ms=40 --restore "$tmp/zero.ckpt.h5"
   ;;
 tissue_bad_input)
   # the gap_junction conformance scene: 20 x 24 fibres, S1 to rows 18-23
@@ -296,6 +338,8 @@ PY
   # Module versions: another minor restores, another major is refused.
   "$cardem" run "$tmp/p.yaml" --quiet --output "$tmp/r_minor.h5" --restore "$tmp/minor.h5" 2> "$tmp/err" ||
       fail "restore of another minor version failed: $(cat "$tmp/err")"
+  grep -q "note: .*minor\.h5: ionic:courtemanche1998 was courtemanche1998 [0-9]*\.99\.7 in the checkpoint, is .* now (same major version: restored)" \
+      "$tmp/err" || fail "another minor version restored without a word: $(cat "$tmp/err")"
   "$cardem" run "$tmp/p.yaml" --output "$tmp/x.h5" --restore "$tmp/major.h5" 2> "$tmp/err"; rc=$?
   [ $rc -eq 2 ] && grep -q "ionic:courtemanche1998 was written by courtemanche1998 7.0.0, this is courtemanche1998 .* (another major version)" \
       "$tmp/err" || fail "another major version: $rc $(cat "$tmp/err")"
