@@ -34,7 +34,7 @@ typedef struct {
     size_t n_edges;        /**< entries of edges / 2 */
 } cdm_tissue_spec;
 
-/** A set of cells, as written (resolved by cdm_select_cells). */
+/** A set of cells, as written (resolved by cdm_select_cells, selector.h). */
 typedef struct {
     cdm_mark mark;           /**< where the selector stands */
     int all;                 /**< every cell */
@@ -151,13 +151,6 @@ typedef struct {
 int cdm_pipeline_load(cdm_pipeline *p, const char *path, const char *const *sets, size_t n_sets, cdm_err *err);
 /** Free everything. */
 void cdm_pipeline_free(cdm_pipeline *p);
-
-/** Resolve a selector to a sorted list of cells. `tissue` (the laid-out
- *  tissue: cell centres and bounding box) is needed by x_um/y_um selectors
- *  and may be NULL otherwise. */
-struct cdm_tissue;
-int cdm_select_cells(const cdm_pipeline *p, const struct cdm_tissue *tissue, const cdm_selector *sel, size_t **cells,
-                     size_t *n, cdm_err *err);
 
 /** 1 if key of an instance mapping belongs to the core (module, params,
  *  population, every, initial_state), 0 if it is a module parameter. */

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "params.h"
+#include "selector.h"
 #include "sim_impl.h"
 #include "tissue.h"
 

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <sys/stat.h>
 
+#include "selector.h"
 #include "sim_impl.h"
 #include "tissue.h"
 #include "test_util.h"
