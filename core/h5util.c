@@ -23,17 +23,28 @@ int cdm_h5_put_string(hid_t obj, const char *name, const char *value)
     return rc < 0 ? -1 : 0;
 }
 
-int cdm_h5_put_double(hid_t obj, const char *name, double value)
+/* A scalar attribute of file type ftype from *value of memory type mtype. */
+static int put_scalar(hid_t obj, const char *name, hid_t ftype, hid_t mtype, const void *value)
 {
     hid_t space = H5Screate(H5S_SCALAR);
     if (H5Aexists(obj, name) > 0)
         H5Adelete(obj, name);
-    hid_t a = H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
-    herr_t rc = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_DOUBLE, &value);
+    hid_t a = H5Acreate2(obj, name, ftype, space, H5P_DEFAULT, H5P_DEFAULT);
+    herr_t rc = a < 0 ? -1 : H5Awrite(a, mtype, value);
     if (a >= 0)
         H5Aclose(a);
     H5Sclose(space);
     return rc < 0 ? -1 : 0;
+}
+
+int cdm_h5_put_double(hid_t obj, const char *name, double value)
+{
+    return put_scalar(obj, name, H5T_NATIVE_DOUBLE, H5T_NATIVE_DOUBLE, &value);
+}
+
+int cdm_h5_put_int64(hid_t obj, const char *name, long long value)
+{
+    return put_scalar(obj, name, H5T_STD_I64LE, H5T_NATIVE_LLONG, &value);
 }
 
 int cdm_h5_get_string(hid_t obj, const char *name, char *buf, size_t len)

@@ -9,6 +9,8 @@
 int cdm_h5_put_string(hid_t obj, const char *name, const char *value);
 /** Write (or replace) a double attribute; 0 or -1. */
 int cdm_h5_put_double(hid_t obj, const char *name, double value);
+/** Write (or replace) a 64-bit integer attribute; 0 or -1. */
+int cdm_h5_put_int64(hid_t obj, const char *name, long long value);
 /** Read a string attribute (fixed or variable length) into buf; 0 or -1. */
 int cdm_h5_get_string(hid_t obj, const char *name, char *buf, size_t len);
 /** Read a numeric attribute as double; 0 or -1. */

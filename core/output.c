@@ -103,6 +103,16 @@ int cdm_output_attr_double(cdm_output *o, const char *group, const char *name, d
     return rc ? (o->failed = CARDEM_EIO) : 0;
 }
 
+int cdm_output_attr_int64(cdm_output *o, const char *group, const char *name, long long value)
+{
+    hid_t g = group_at(o->file, group);
+    if (g < 0)
+        return o->failed = CARDEM_EIO;
+    int rc = cdm_h5_put_int64(g, name, value);
+    H5Gclose(g);
+    return rc ? (o->failed = CARDEM_EIO) : 0;
+}
+
 static hid_t lcpl_intermediate(void)
 {
     hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
@@ -110,21 +120,37 @@ static hid_t lcpl_intermediate(void)
     return lcpl;
 }
 
-int cdm_output_write_array(cdm_output *o, const char *path, const double *v, size_t n, const char *unit)
+/* A whole dataset of rank 1 or 2 (dims) of file type ftype from v of
+ * memory type mtype, with its unit attribute ("" when unit is NULL). */
+static int write_whole(cdm_output *o, const char *path, hid_t ftype, hid_t mtype, const void *v, int rank,
+                       const hsize_t *dims, const char *unit)
 {
-    hsize_t dims[1] = {n};
-    hid_t space = H5Screate_simple(1, dims, NULL);
+    hid_t space = H5Screate_simple(rank, dims, NULL);
     hid_t lcpl = lcpl_intermediate();
-    hid_t d = H5Dcreate2(o->file, path, H5T_NATIVE_DOUBLE, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
-    herr_t rc = d < 0 ? -1 : (n ? H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) : 0);
+    hid_t d = H5Dcreate2(o->file, path, ftype, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+    int empty = dims[0] == 0 || (rank == 2 && dims[1] == 0);
+    herr_t rc = d < 0 ? -1 : (empty ? 0 : H5Dwrite(d, mtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, v));
     if (d >= 0) {
-        if (unit)
-            cdm_h5_put_string(d, "unit", unit);
+        if (cdm_h5_put_string(d, "unit", unit ? unit : "") != 0)
+            rc = -1;
         H5Dclose(d);
     }
     H5Pclose(lcpl);
     H5Sclose(space);
     return rc < 0 ? (o->failed = CARDEM_EIO) : 0;
+}
+
+int cdm_output_write_array(cdm_output *o, const char *path, const double *v, size_t n, const char *unit)
+{
+    hsize_t dims[1] = {n};
+    return write_whole(o, path, H5T_NATIVE_DOUBLE, H5T_NATIVE_DOUBLE, v, 1, dims, unit);
+}
+
+int cdm_output_write_int64_rows(cdm_output *o, const char *path, const int64_t *v, size_t rows, size_t cols,
+                                const char *unit)
+{
+    hsize_t dims[2] = {rows, cols};
+    return write_whole(o, path, H5T_STD_I64LE, H5T_NATIVE_INT64, v, 2, dims, unit);
 }
 
 int cdm_output_write_text(cdm_output *o, const char *path, const char *text)
@@ -136,8 +162,11 @@ int cdm_output_write_text(cdm_output *o, const char *path, const char *text)
     hid_t lcpl = lcpl_intermediate();
     hid_t d = H5Dcreate2(o->file, path, type, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
     herr_t rc = d < 0 ? -1 : H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, &text);
-    if (d >= 0)
+    if (d >= 0) {
+        if (cdm_h5_put_string(d, "unit", "text") != 0)
+            rc = -1;
         H5Dclose(d);
+    }
     H5Pclose(lcpl);
     H5Sclose(space);
     H5Tclose(type);

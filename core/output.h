@@ -5,8 +5,14 @@
 #define CARDEM_CORE_OUTPUT_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "error.h"
+
+/** The layout version of an output file, /meta's format_version
+ *  (docs/output-format.md): the minor grows when the layout gains
+ *  something, the major when something a reader relies on changes or goes. */
+#define CDM_OUTPUT_FORMAT_VERSION "2.0"
 
 /** An open output file. */
 typedef struct cdm_output cdm_output;
@@ -19,9 +25,14 @@ int cdm_output_open(cdm_output **out, const char *path, cdm_err *err);
 int cdm_output_attr_string(cdm_output *o, const char *group, const char *name, const char *value);
 /** Store a numeric attribute on group `group`. */
 int cdm_output_attr_double(cdm_output *o, const char *group, const char *name, double value);
-/** Store a whole 1-D dataset of doubles with a unit attribute. */
+/** Store a 64-bit integer attribute on group `group`. */
+int cdm_output_attr_int64(cdm_output *o, const char *group, const char *name, long long value);
+/** Store a whole 1-D dataset of doubles with a unit attribute (NULL: ""). */
 int cdm_output_write_array(cdm_output *o, const char *path, const double *v, size_t n, const char *unit);
-/** Store a string dataset (e.g. the pipeline text). */
+/** Store a whole 2-D dataset of int64, rows x cols, with a unit attribute. */
+int cdm_output_write_int64_rows(cdm_output *o, const char *path, const int64_t *v, size_t rows, size_t cols,
+                                const char *unit);
+/** Store a string dataset (e.g. the pipeline text) with unit "text". */
 int cdm_output_write_text(cdm_output *o, const char *path, const char *text);
 
 /** Declare a 1-D extendible series at path (parents created); id returned. */

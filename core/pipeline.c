@@ -705,6 +705,15 @@ static int parse_stimuli(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
     return 0;
 }
 
+int cdm_stimulus_pulse(const cdm_stimulus_spec *s, long k, double *start_ms, double *duration_ms)
+{
+    if (k < 0 || k >= s->count)
+        return 0;
+    *start_ms = s->start_ms + (double)k * s->period_ms;
+    *duration_ms = s->duration_ms;
+    return 1;
+}
+
 static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
 {
     static const char *const keys[] = {"label", "cell", "fields", "states", "every_ms"};

@@ -152,6 +152,12 @@ int cdm_pipeline_load(cdm_pipeline *p, const char *path, const char *const *sets
 /** Free everything. */
 void cdm_pipeline_free(cdm_pipeline *p);
 
+/** Pulse k (from 0) of stimulus s: it covers [*start_ms, *start_ms +
+ *  *duration_ms), start_ms + k period_ms. 1 if the stimulus has a pulse k,
+ *  0 if not (k < 0 or k >= count). The run applies the stimulus (run.c)
+ *  and the output lists its pulses (/meta/stimuli) from this one schedule. */
+int cdm_stimulus_pulse(const cdm_stimulus_spec *s, long k, double *start_ms, double *duration_ms);
+
 /** 1 if key of an instance mapping belongs to the core (module, params,
  *  population, every, initial_state), 0 if it is a module parameter. */
 int cdm_instance_key_is_core(const char *key);

@@ -12,6 +12,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "selector.h"
 #include "sim_impl.h"
 #include "tissue.h"
 
@@ -49,18 +50,25 @@ static long steps_of(double ms, double dt_ms)
 
 /* ---- stimuli ------------------------------------------------------------ */
 
+/* Tolerance of the stimulus schedule: it keeps a pulse of n dt exactly n
+ * steps long. */
+static double stimulus_eps_ms(double dt_ms)
+{
+    return 1e-6 * dt_ms;
+}
+
 static int stimulus_on(const cdm_stimulus_spec *s, double t_ms, double dt_ms)
 {
-    /* Pulse k covers [start + k period, start + k period + duration); the
-     * tolerance keeps a pulse of n dt exactly n steps long. */
-    double eps = 1e-6 * dt_ms;
+    /* Pulse k covers [start_k, start_k + duration) (cdm_stimulus_pulse). */
+    double eps = stimulus_eps_ms(dt_ms);
     double rel = t_ms - s->start_ms + eps;
     if (rel < 0)
         return 0;
-    double k = s->period_ms > 0 ? floor(rel / s->period_ms) : 0;
-    if (k >= (double)s->count)
+    long k = s->period_ms > 0 ? (long)floor(rel / s->period_ms) : 0;
+    double start_ms, duration_ms;
+    if (!cdm_stimulus_pulse(s, k, &start_ms, &duration_ms))
         return 0;
-    return rel - k * s->period_ms < s->duration_ms;
+    return t_ms - start_ms + eps < duration_ms;
 }
 
 static void update_stimuli(cdm_sim *sim, double t_ms)
@@ -88,6 +96,98 @@ static void update_stimuli(cdm_sim *sim, double t_ms)
 
 static int write_tissue(cdm_sim *sim);
 
+/* The key of instance k under /meta/modules and /analysis:
+ * "<stage>:<module>", "@<population>" appended when it runs on a
+ * population, and "#<n>" for the n-th (n >= 2) instance of the same stage,
+ * module and population (two analysis instances of one module on all
+ * cells, say). */
+static void instance_key(const cdm_sim *sim, size_t k, char *buf, size_t len)
+{
+    const cdm_instance_spec *s = sim->inst[k].spec;
+    size_t same = 1;
+    for (size_t j = 0; j < k; j++) {
+        const cdm_instance_spec *o = sim->inst[j].spec;
+        same += o->stage == s->stage && strcmp(o->module, s->module) == 0 &&
+                (o->population && s->population ? strcmp(o->population, s->population) == 0
+                                                : !o->population && !s->population);
+    }
+    int n = snprintf(buf, len, "%s:%s%s%s", cdm_stage_name(s->stage), sim->inst[k].mod.desc->name,
+                     s->population ? "@" : "", s->population ? s->population : "");
+    if (same > 1 && n > 0 && (size_t)n < len)
+        snprintf(buf + n, len - (size_t)n, "#%zu", same);
+}
+
+/* <group>/cell_ranges (the cells as merged half-open ranges) and the
+ * attribute n_cells. */
+static int write_cell_set(cdm_output *o, const char *group, const size_t *cells, size_t n)
+{
+    int64_t *r = NULL;
+    size_t rows = 0;
+    if (cdm_cell_ranges(cells, n, &r, &rows))
+        return CARDEM_ENOMEM;
+    char path[400];
+    snprintf(path, sizeof path, "%s/cell_ranges", group);
+    int rc = cdm_output_write_int64_rows(o, path, r, rows, 2, "1");
+    free(r);
+    return rc | cdm_output_attr_int64(o, group, "n_cells", (long long)n);
+}
+
+/* /meta/populations/<name>: the cells of every population. */
+static int write_populations(cdm_sim *sim)
+{
+    const cdm_pipeline *p = sim->p;
+    int rc = 0;
+    for (size_t i = 0; i < p->n_pops && !rc; i++) {
+        size_t *cells = NULL, n = 0;
+        cdm_err e = {0};
+        if ((rc = cdm_select_cells(p, sim->tissue, &p->pops[i].sel, &cells, &n, &e)))
+            break;
+        char g[300];
+        snprintf(g, sizeof g, "/meta/populations/%s", p->pops[i].name);
+        rc = write_cell_set(sim->out, g, cells, n);
+        free(cells);
+    }
+    return rc;
+}
+
+/* /meta/stimuli/<name>: the pipeline's settings, the cells reached and
+ * every pulse that starts before the run's end, from the schedule the run
+ * applies (cdm_stimulus_pulse), the whole of it also on a restored run. */
+static int write_stimuli(cdm_sim *sim)
+{
+    const cdm_pipeline *p = sim->p;
+    cdm_output *o = sim->out;
+    double end_ms = p->duration_ms - stimulus_eps_ms(p->dt_ms), start_ms, duration_ms;
+    int rc = 0;
+    for (size_t i = 0; i < sim->n_stim && !rc; i++) {
+        const cdm_stimulus_spec *s = sim->stim[i].spec;
+        char g[300], path[400];
+        snprintf(g, sizeof g, "/meta/stimuli/%s", s->name);
+        rc = write_cell_set(o, g, sim->stim[i].cells, sim->stim[i].n_cells);
+        rc |= cdm_output_attr_double(o, g, "amplitude_nA", s->amplitude_nA);
+        rc |= cdm_output_attr_double(o, g, "start_ms", s->start_ms);
+        rc |= cdm_output_attr_double(o, g, "period_ms", s->period_ms);
+        rc |= cdm_output_attr_int64(o, g, "count", s->count);
+        rc |= cdm_output_attr_double(o, g, "duration_ms", s->duration_ms);
+        if (s->population)
+            rc |= cdm_output_attr_string(o, g, "population", s->population);
+        long n = 0;
+        while (cdm_stimulus_pulse(s, n, &start_ms, &duration_ms) && start_ms < end_ms)
+            n++;
+        double *v = malloc((size_t)(n ? 2 * n : 2) * sizeof *v);
+        if (!v)
+            return CARDEM_ENOMEM;
+        for (long k = 0; k < n; k++)
+            cdm_stimulus_pulse(s, k, &v[k], &v[n + k]);
+        snprintf(path, sizeof path, "%s/pulse_start_ms", g);
+        rc |= cdm_output_write_array(o, path, v, (size_t)n, "ms");
+        snprintf(path, sizeof path, "%s/pulse_duration_ms", g);
+        rc |= cdm_output_write_array(o, path, v + n, (size_t)n, "ms");
+        free(v);
+    }
+    return rc;
+}
+
 static int write_meta(cdm_sim *sim)
 {
     cdm_output *o = sim->out;
@@ -95,7 +195,8 @@ static int write_meta(cdm_sim *sim)
     char buf[64];
     time_t now = time(NULL);
     strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", gmtime(&now));
-    int rc = cdm_output_attr_string(o, "/meta", "cardem_version", CARDEM_VERSION);
+    int rc = cdm_output_attr_string(o, "/meta", "format_version", CDM_OUTPUT_FORMAT_VERSION);
+    rc |= cdm_output_attr_string(o, "/meta", "cardem_version", CARDEM_VERSION);
     rc |= cdm_output_attr_string(o, "/meta", "git_revision", CARDEM_GIT_REVISION);
     snprintf(buf + 32, 32, "%d.%d", CARDEM_ABI_MAJOR, CARDEM_ABI_MINOR);
     rc |= cdm_output_attr_string(o, "/meta", "abi", buf + 32);
@@ -122,19 +223,24 @@ static int write_meta(cdm_sim *sim)
         const cdm_instance *in = &sim->inst[k];
         const cardem_module_desc *d = in->mod.desc;
         char g[256];
-        snprintf(g, sizeof g, "/meta/modules/%s", in->name);
+        memcpy(g, "/meta/modules/", 14);
+        instance_key(sim, k, g + 14, sizeof g - 14);
         rc |= cdm_output_attr_string(o, g, "module", d->name);
         rc |= cdm_output_attr_string(o, g, "version", d->version);
         rc |= cdm_output_attr_string(o, g, "stage", cdm_stage_name(d->stage));
         rc |= cdm_output_attr_string(o, g, "reference", d->reference);
         rc |= cdm_output_attr_string(o, g, "path", in->mod.path);
-        rc |= cdm_output_attr_double(o, g, "n_cells", (double)in->n_cells);
         rc |= cdm_output_attr_double(o, g, "every", (double)in->spec->every);
+        rc |= cdm_output_attr_double(o, g, "dt_ms", p->dt_ms * (double)in->spec->every);
+        rc |= cdm_output_attr_string(o, g, "population", in->spec->population ? in->spec->population : "all");
+        rc |= write_cell_set(o, g, in->cells, in->n_cells);
         char pg[300];
         snprintf(pg, sizeof pg, "%s/params", g);
         for (size_t i = 0; i < d->n_params; i++)
             rc |= cdm_output_attr_double(o, pg, d->params[i].name, in->params[i]);
     }
+    rc |= write_populations(sim);
+    rc |= write_stimuli(sim);
     rc |= write_tissue(sim);
     return rc ? CARDEM_EIO : 0;
 }
@@ -189,9 +295,9 @@ static int write_analysis(cdm_sim *sim)
             continue;
         if (!v && !(v = malloc(sim->n_cells * sizeof *v)))
             return CARDEM_ENOMEM;
-        char g[256];
-        snprintf(g, sizeof g, "/analysis/%s%s%s", in->mod.desc->name, in->spec->population ? "@" : "",
-                 in->spec->population ? in->spec->population : "");
+        char key[240], g[256];
+        instance_key(sim, k, key, sizeof key);
+        snprintf(g, sizeof g, "/analysis/%s", strchr(key, ':') + 1);
         for (size_t i = 0; i < in->n_states && !rc; i++) {
             const cardem_state_array *sa = &in->states[i];
             char path[400];
@@ -244,6 +350,7 @@ static int setup_probes(cdm_sim *sim)
         rc = cdm_output_series(sim->out, path, "ms", &pr->time_series);
         snprintf(path, sizeof path, "/probes/%s", s->label);
         rc |= cdm_output_attr_double(sim->out, path, "cell", (double)s->cell);
+        rc |= cdm_output_attr_double(sim->out, path, "every_ms", (double)pr->every_steps * p->dt_ms);
         rc |= cdm_output_attr_double(sim->out, path, "x_um", sim->x_um[s->cell]);
         rc |= cdm_output_attr_double(sim->out, path, "y_um", sim->y_um[s->cell]);
         for (size_t f = 0; f < s->n_fields && !rc; f++) {
@@ -253,8 +360,9 @@ static int setup_probes(cdm_sim *sim)
         }
         /* States go to /probes/<label>/<stage>/<state>; when more than one
          * instance of a stage covers the cell (two analysis modules, say),
-         * to /probes/<label>/<stage>/<module>[@<population>]/<state>, so
-         * that equal state names do not collide. */
+         * to /probes/<label>/<stage>/<module>[@<population>][#<n>]/<state>
+         * (the instance key, instance_key), so that equal state names do
+         * not collide. */
         size_t per_stage[CARDEM_STAGE_COUNT_] = {0};
         for (size_t k = 0; k < sim->n_inst; k++)
             if (cdm_sim_local_index(&sim->inst[k], s->cell) != SIZE_MAX)
@@ -265,11 +373,11 @@ static int setup_probes(cdm_sim *sim)
             if (li == SIZE_MAX)
                 continue;
             char group[300];
-            if (per_stage[in->spec->stage] > 1)
-                snprintf(group, sizeof group, "%s/%s%s%s", cdm_stage_name(in->spec->stage), in->mod.desc->name,
-                         in->spec->population ? "@" : "", in->spec->population ? in->spec->population : "");
-            else
-                snprintf(group, sizeof group, "%s", cdm_stage_name(in->spec->stage));
+            snprintf(group, sizeof group, "%s", cdm_stage_name(in->spec->stage));
+            if (per_stage[in->spec->stage] > 1) {
+                instance_key(sim, k, group, sizeof group);
+                *strchr(group, ':') = '/';
+            }
             for (size_t a = 0; a < in->n_states && !rc; a++) {
                 const cardem_state_array *sa = &in->states[a];
                 int want = 0;
@@ -372,7 +480,8 @@ static void stage_times(cdm_sim *sim)
         double ns = cell_steps > 0 ? 1e9 * in->step_wall_s / cell_steps : 0;
         if (sim->out) {
             char g[256];
-            snprintf(g, sizeof g, "/meta/modules/%s", in->name);
+            memcpy(g, "/meta/modules/", 14);
+            instance_key(sim, k, g + 14, sizeof g - 14);
             cdm_output_attr_double(sim->out, g, "step_wall_s", in->step_wall_s);
             cdm_output_attr_double(sim->out, g, "ns_per_cell_step", ns);
         }

@@ -160,3 +160,24 @@ int cdm_select_cells(const cdm_pipeline *p, const cdm_tissue *geo, const cdm_sel
     free(mask);
     return rc;
 }
+
+int cdm_cell_ranges(const size_t *cells, size_t n, int64_t **ranges, size_t *n_ranges)
+{
+    size_t rows = 0;
+    for (size_t i = 0; i < n; i++)
+        rows += i == 0 || cells[i] != cells[i - 1] + 1;
+    int64_t *r = malloc((rows ? 2 * rows : 2) * sizeof *r);
+    if (!r)
+        return CARDEM_ENOMEM;
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i == 0 || cells[i] != cells[i - 1] + 1) {
+            r[2 * k] = (int64_t)cells[i];
+            k++;
+        }
+        r[2 * k - 1] = (int64_t)cells[i] + 1;
+    }
+    *ranges = r;
+    *n_ranges = rows;
+    return 0;
+}
