@@ -714,6 +714,36 @@ int cdm_stimulus_pulse(const cdm_stimulus_spec *s, long k, double *start_ms, dou
     return 1;
 }
 
+/* Tolerance of the stimulus schedule: it keeps a pulse of n dt exactly n
+ * steps long. */
+static double stimulus_eps_ms(double dt_ms)
+{
+    return 1e-6 * dt_ms;
+}
+
+int cdm_stimulus_on(const cdm_stimulus_spec *s, double t_ms, double dt_ms)
+{
+    /* Pulse k covers [start_k, start_k + duration) (cdm_stimulus_pulse). */
+    double eps = stimulus_eps_ms(dt_ms);
+    double rel = t_ms - s->start_ms + eps;
+    if (rel < 0)
+        return 0;
+    long k = s->period_ms > 0 ? (long)floor(rel / s->period_ms) : 0;
+    double start_ms, duration_ms;
+    if (!cdm_stimulus_pulse(s, k, &start_ms, &duration_ms))
+        return 0;
+    return t_ms - start_ms + eps < duration_ms;
+}
+
+long cdm_stimulus_pulses_before(const cdm_stimulus_spec *s, double end_ms, double dt_ms)
+{
+    double start_ms, duration_ms;
+    long n = 0;
+    while (cdm_stimulus_pulse(s, n, &start_ms, &duration_ms) && start_ms < end_ms - stimulus_eps_ms(dt_ms))
+        n++;
+    return n;
+}
+
 static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
 {
     static const char *const keys[] = {"label", "cell", "fields", "states", "every_ms"};

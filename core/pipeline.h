@@ -158,6 +158,12 @@ void cdm_pipeline_free(cdm_pipeline *p);
  *  and the output lists its pulses (/meta/stimuli) from this one schedule. */
 int cdm_stimulus_pulse(const cdm_stimulus_spec *s, long k, double *start_ms, double *duration_ms);
 
+/** 1 if stimulus s is on at t_ms, in a run of step dt_ms: t_ms lies in a
+ *  pulse (to a tolerance that makes a pulse of n dt exactly n steps). */
+int cdm_stimulus_on(const cdm_stimulus_spec *s, double t_ms, double dt_ms);
+/** How many pulses of s start before end_ms (the same tolerance). */
+long cdm_stimulus_pulses_before(const cdm_stimulus_spec *s, double end_ms, double dt_ms);
+
 /** 1 if key of an instance mapping belongs to the core (module, params,
  *  population, every, initial_state), 0 if it is a module parameter. */
 int cdm_instance_key_is_core(const char *key);

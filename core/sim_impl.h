@@ -3,6 +3,8 @@
 #ifndef CARDEM_CORE_SIM_IMPL_H
 #define CARDEM_CORE_SIM_IMPL_H
 
+#include <math.h>
+
 #include "cardem/module.h"
 #include "output.h"
 #include "sim.h"
@@ -103,6 +105,12 @@ struct cdm_sim {
     cdm_err *err;                 /**< where host->error writes */
     cdm_instance *current;        /**< instance being called (for messages) */
 };
+
+/** Steps in an interval of simulated time (validated whole in pipeline.c). */
+static inline long cdm_steps_of(double ms, double dt_ms)
+{
+    return ms > 0 ? (long)llround(ms / dt_ms) : 0;
+}
 
 /** Fill the host table. */
 void cdm_host_init(cdm_sim *sim);
