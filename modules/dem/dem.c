@@ -224,7 +224,9 @@ typedef struct {
     cardem_graph graph;
     /* fields */
     const double *SL;
-    double *fx_, *fy_, *strain, *fstrain, *degree;
+    /* the fields written: x, y (cell centres, um), strain (what the sac
+     * reads), fibre_strain, degree */
+    double *x_out_um, *y_out_um, *sac_strain, *fibre_strain, *degree;
     /* per-step scratch */
     atomic_size_t bad;    /* 1 + first failing cell seen (any), 0: none */
     uint8_t *flag;        /* [n] 1: this cell failed */
@@ -753,8 +755,8 @@ static void fields_range(void *arg, size_t b, size_t e)
     const dem_system *s = m->s;
     for (size_t c = b; c < e; c++) {
         double x = s->x[c], y = s->y[c];
-        m->fx_[c] = x;
-        m->fy_[c] = y;
+        m->x_out_um[c] = x;
+        m->y_out_um[c] = y;
         if (!isfinite(x) || !isfinite(y) || !isfinite(s->theta[c])) {
             m->flag[c] = 1;
             atomic_store_explicit(&m->bad, 1, memory_order_relaxed);
@@ -768,8 +770,8 @@ static void fields_range(void *arg, size_t b, size_t e)
             }
             fs = hypot(s->x[hi] - s->x[lo], s->y[hi] - s->y[lo]) / m->d_ref[c] - 1.0;
         }
-        m->fstrain[c] = fs;
-        m->strain[c] = m->strain_src == STRAIN_CELL ? m->L_cur[c] / m->L_rest - 1.0
+        m->fibre_strain[c] = fs;
+        m->sac_strain[c] = m->strain_src == STRAIN_CELL ? m->L_cur[c] / m->L_rest - 1.0
                                                      : (1.0 + fs) * m->L0 / m->L_rest - 1.0;
         m->degree[c] = (double)(m->g_off[c + 1] - m->g_off[c]);
     }
@@ -911,12 +913,12 @@ static int dem_init(void *inst)
     dem_inst *m = inst;
     const cardem_host *H = m->host;
     m->SL = H->field_in(m->hctx, "SL");
-    m->fx_ = H->field_out(m->hctx, "x");
-    m->fy_ = H->field_out(m->hctx, "y");
-    m->strain = H->field_out(m->hctx, "strain");
-    m->fstrain = H->field_out(m->hctx, "fibre_strain");
+    m->x_out_um = H->field_out(m->hctx, "x");
+    m->y_out_um = H->field_out(m->hctx, "y");
+    m->sac_strain = H->field_out(m->hctx, "strain");
+    m->fibre_strain = H->field_out(m->hctx, "fibre_strain");
     m->degree = H->field_out(m->hctx, "degree");
-    if (!m->SL || !m->fx_ || !m->fy_ || !m->strain || !m->fstrain || !m->degree)
+    if (!m->SL || !m->x_out_um || !m->y_out_um || !m->sac_strain || !m->fibre_strain || !m->degree)
         return CARDEM_ELINK;
     int rc = apply_shapes(m, 0.0);
     if (rc)
@@ -935,7 +937,7 @@ static void cell_strain_range(void *arg, size_t b, size_t e)
 {
     dem_inst *m = arg;
     for (size_t c = b; c < e; c++)
-        m->strain[c] = m->L0 * (m->SL[c] / m->sl_to_L) / m->L_rest - 1.0;
+        m->sac_strain[c] = m->L0 * (m->SL[c] / m->sl_to_L) / m->L_rest - 1.0;
 }
 
 static int dem_step_op(void *inst, double t_ms, double dt_ms)

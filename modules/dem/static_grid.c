@@ -3,7 +3,8 @@
  * graph of the bonding rule (cells joined by at least one particle bond,
  * Brocklehurst et al. 2017 sections 2.2.2 and 2.3) — the same network the
  * DEM starts from, so E and M run on one tissue — and writes the cell
- * positions and a zero fibre strain. */
+ * positions and a zero `strain` (the field the sac reads; unlike dem it
+ * writes no `fibre_strain`). */
 #include <cardem/module.h>
 
 #include <stdlib.h>
@@ -11,7 +12,7 @@
 static const cardem_field_decl fields[] = {
     {"x", "um", CARDEM_FIELD_WRITE, "cell centre x (the layout's, no motion)"},
     {"y", "um", CARDEM_FIELD_WRITE, "cell centre y (the layout's, no motion)"},
-    {"strain", "1", CARDEM_FIELD_WRITE, "fibre strain, zero: the static grid does not move"},
+    {"strain", "1", CARDEM_FIELD_WRITE, "the strain the sac reads, zero: the static grid does not move"},
 };
 
 typedef struct {
@@ -57,14 +58,14 @@ static int sg_init(void *inst)
 {
     sg_inst *s = inst;
     double *x = s->host->field_out(s->hctx, "x"), *y = s->host->field_out(s->hctx, "y");
-    double *strain = s->host->field_out(s->hctx, "strain");
-    if (!x || !y || !strain)
+    double *sac_strain = s->host->field_out(s->hctx, "strain");
+    if (!x || !y || !sac_strain)
         return CARDEM_ELINK;
     for (size_t k = 0; k < s->n; k++) {
         size_t c = s->cells[k];
         x[c] = s->tissue->x_um[c];
         y[c] = s->tissue->y_um[c];
-        strain[c] = 0.0;
+        sac_strain[c] = 0.0;
     }
     return CARDEM_OK;
 }
