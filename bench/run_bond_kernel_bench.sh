@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # run_bond_kernel_bench.sh — the DEM bond kernel alone against LAMMPS's
-# harmonic bonds, in one sitting (issue 18 item 5): bench/dem_kernel_bench
+# harmonic bonds, in one sitting (docs/performance.md, "The bond kernel"): bench/dem_kernel_bench
 # (the kernel on M.yaml's tissue, 1200 x 400 cells, 6.86 M bonds, 1 and 2
 # OpenMP threads) and bench/dem_vs_lammps.py --lammps-only (a harmonic
 # network of as many bonds, 1 and 2 MPI ranks), interleaved R times, with

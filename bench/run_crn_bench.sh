@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# run_crn_bench.sh — ionic throughput benchmark (not a test; issue 2 for
-# courtemanche1998, issue 3 item 8 for colman2013): a CRN-family module
+# run_crn_bench.sh — ionic throughput benchmark (not a test; docs/performance.md,
+# "courtemanche1998 throughput" and "colman2013 throughput"): a CRN-family module
 # stepping 100,000 independent cells at dt = 0.02 ms on 1 and 2 threads,
 # against the memory-bandwidth bound measured on the same machine in the
 # same run.

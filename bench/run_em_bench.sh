@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# run_em_bench.sh — issue 4 item 9 benchmark (not a test): ns per cell-step
+# run_em_bench.sh — benchmark (not a test; docs/performance.md, "rice2008,
+# cell_strain and sac throughput"): ns per cell-step
 # of rice2008, cell_strain and sac for 100,000 cells at dt = 0.02 ms, 1 and
 # 2 threads, next to the ionic model of the same cell (colman2013).
 #

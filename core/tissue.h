@@ -4,7 +4,7 @@
  * used by every mechanics module (static grid and DEM), so that electrical
  * and electro-mechanical cases run on the same network.
  *
- * Geometry (Brocklehurst et al. 2017 section 2.3; ../shared/reference/dem.md):
+ * Geometry (Brocklehurst et al. 2017 section 2.3; docs/models/tissue.md):
  * fibre ix is the column x = (ix + 1/2) w; its cells are stacked along y
  * from the fibre's offset o_ix, cell iy centred at o_ix + (iy + 1/2) L.
  * The fibres layout draws o_ix uniformly in [0, L) from a counter-based

@@ -2,7 +2,7 @@
  * psd.c — the cardem-psd command: dominant frequency of V (or any field)
  * at chosen cells of a cardem HDF5 file, from the Hann-windowed, zero-
  * padded periodogram with the peak interpolated, and 1 / mean cycle length
- * as a cross-check (issue 7 item 3; docs/analysis-psd.md).
+ * as a cross-check (docs/analysis-psd.md).
  *
  *   cardem-psd FILE.h5 [--probe LABEL]... [--field Vm] [--cell N]... [--cells-from-probes]
  *              [--from-ms 1000] [--to-ms 3000] [--pad 8] [--fmin-hz 0.5] [--fmax-hz 100]

@@ -1,5 +1,5 @@
-/* psd_lib.h — dominant frequency of a uniformly sampled signal (issue 7,
- * item 3; docs/analysis-psd.md): the mean-removed, Hann-windowed, zero-
+/* psd_lib.h — dominant frequency of a uniformly sampled signal
+ * (docs/analysis-psd.md): the mean-removed, Hann-windowed, zero-
  * padded one-sided periodogram (GSL radix-2 real FFT), its largest local
  * maximum above fmin refined by interpolation of the three bins around it,
  * and as a cross-check 1 / mean cycle length from interpolated upward

@@ -1,4 +1,4 @@
-# Benchmark (issue 3 item 8): colman2013 stepping 100,000 independent cells
+# Benchmark (docs/performance.md, "colman2013 throughput"): colman2013 stepping 100,000 independent cells
 # with its defaults (Nai/Ki clamped, scheme rl2; the bench script sets the
 # scheme explicitly). Run by bench/run_crn_bench.sh --model colman2013; not a
 # test. One 2 nA, 2 ms stimulus on every cell at t = 1 ms, so the timed

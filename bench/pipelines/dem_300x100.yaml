@@ -1,5 +1,5 @@
 # The reduced electro-mechanical tissue of the mechanics error study
-# (issue 18 item 4; docs/performance.md, "Implicit mechanics: work against
+# (docs/performance.md, "Implicit mechanics: work against
 # error"): pipelines/tissue/M.yaml's cells, models and stimulus on 300 x 100
 # cells (300 fibres of 100 cells, 4.8 mm x 1 cm), the S1 plane wave from
 # the top 15 rows and the contraction it brings, 500 ms. Mechanics: the

@@ -1,4 +1,5 @@
-# Benchmark (issue 4 item 9), run by bench/run_em_bench.sh; not a test.
+# Benchmark (docs/performance.md, "rice2008, cell_strain and sac throughput"),
+# run by bench/run_em_bench.sh; not a test.
 # 100,000 independent cells at the default dt, 0.02 ms; 250 steps (5 ms).
 # driver + rice2008 (human atrial, isotonic, stretching from 1.9 um): rice = this - em_drv
 description: "em benchmark, driver + rice2008 (human atrial, isotonic, stretching from 1.9 um), rice = this - em_drv"

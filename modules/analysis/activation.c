@@ -3,7 +3,8 @@
  *
  *     t* = t_n + dt (V_th - V_n) / (V_{n+1} - V_n)
  *
- * (../shared/reference/analysis.md; Niederer et al. 2011 use 0 mV). Per
+ * (docs/models/tissue.md; Niederer SA et al. Phil Trans R Soc A 369:4331
+ * (2011) use 0 mV). Per
  * cell it keeps the first and the last crossing at or after t_start_ms and
  * how many there were: enough for activation maps, conduction velocity,
  * cycle length and re-entry detection. The core writes the arrays to

@@ -6,7 +6,7 @@
  * positive depolarises (C_m dV/dt = -I_ion + I_stim + I_gap); one
  * conductance per neighbouring cell pair, however many particle contacts
  * join them (Brocklehurst et al. 2017 section 2.2.2, eq. 5 with the sign of
- * current flowing into the cell; ../shared/reference/models.md). The pair
+ * current flowing into the cell; docs/models/tissue.md). The pair
  * conductance depends on the kinds of the two cells, read from the
  * optional field `fibroblast` (1 on fibroblast cells, written by a
  * fibroblast ionic module; 0 elsewhere, and everywhere when no module

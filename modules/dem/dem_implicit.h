@@ -1,6 +1,6 @@
 /* dem_implicit.h — an implicit time step for the DEM kernel's bonded rigid
  * bodies (dem_kernel.h), whose step is set by accuracy, not by the bonds'
- * stiffness (issue 18; docs/models/dem.md, "The implicit step").
+ * stiffness (docs/models/dem.md, "The implicit step").
  *
  * Scheme: generalized-alpha (Chung J, Hulbert GM (1993) J Appl Mech 60:371,
  * eqs 17, 25 and 26) on the bodies' coordinates q = (x, y, theta):

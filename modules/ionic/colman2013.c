@@ -111,7 +111,7 @@ enum {
  * and V_max, about 10x the cost. */
 #define SCHEME_DEFAULT CRN1998_SCHEME_RL2
 
-/* Gate rates from a table (docs/performance.md, item 8): x_inf within
+/* Gate rates from a table (docs/performance.md, "Gate rate table"): x_inf within
  * 1.7e-6 and tau within 1.4e-5 (relative) of the formulas, biomarkers
  * within 2e-4 ms / 1e-5 mV, 1000x below rl2's own error; half the time
  * per step. */

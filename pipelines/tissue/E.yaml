@@ -4,7 +4,7 @@
 # gap junctions D = 600 nS per neighbouring pair on the static grid, cells
 # from the single cell paced 100 beats at 1 Hz (scripts/make-initial-states.sh).
 # S1 at t = 1 ms to the top 15 rows (2 nA, 2 ms); S2 at 194 ms (searched at full
-# size with the calibrated cell, issue 17; the reconstruction's was 188 ms) to the left three
+# size with the calibrated cell, docs/results/tissue_s2.md; the reconstruction's was 188 ms) to the left three
 # quarters of the middle band (fibres 0-899, rows 200-299): the wave that curls
 # under the band has 14.4 mm to cross before it reaches the left edge, long
 # enough for the band to recover and the wave to re-enter it (with fibres 0-599,

@@ -5,7 +5,7 @@
 # from the single cell paced 100 beats at 1 Hz (scripts/make-initial-states.sh).
 # S1 at t = 1 ms to the top 15 rows (2 nA, 2 ms); S2 to the left half of the middle band
 # (fibres 0-599, rows 200-299: tissue below it lets the broken front curl under
-# it) at 112 ms, searched at full size with the calibrated cell (issue 17): one
+# it) at 112 ms, searched at full size with the calibrated cell (docs/results/tissue_s2.md): one
 # clockwise rotor about a core near (6.6, 20) mm for the whole run (the
 # reconstruction's 113 ms did the same for 4 s; docs/results/tissue_s2.md). The band at rows 100-199 (S2 130 ms, found by
 # scripts/s2_search.py on the half-size analogue) re-enters too, but its core

@@ -100,7 +100,7 @@ tissue_bad_input)
   expect_bad short-cell "cell_length_um = 10 is shorter than cell_width_um = 16" run "$g" "${o[@]}" --set tissue.cell_length_um=10
   ;;
 population_bad_input)
-  # issue 8 item 5: populations that do not fit the tissue or the stage, and a
+  # Populations that do not fit the tissue or the stage, and a
   # module of another ABI major; each refused with one line naming the file
   # and line (the module's path) and what to do, exit 2, no output file.
   write_good

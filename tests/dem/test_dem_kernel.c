@@ -1,5 +1,6 @@
 /* test_dem_kernel — the DEM kernel (modules/dem/dem_kernel.[ch]) against
- * the six verification cases of ../shared/reference/dem.md, each with a
+ * the six verification cases of docs/models/dem.md (after Itasca PFC 5,
+ * linear contact bond), each with a
  * known answer, plus the clump geometry, bond breaking, conservation and
  * split independence. Plain units (m = 1, R = 1): every formula is
  * unit-free. Each tolerance says in its comment why it is what it is. */

@@ -1,6 +1,7 @@
 /*
  * crn_scheme_study — error and cost of the CRN-family time-stepping
- * schemes against the GSL reference (issue 3 item 6). A tool, not a test:
+ * schemes against the GSL reference (docs/performance.md, "Schemes and
+ * speed against error"). A tool, not a test:
  * scripts/scheme_study.py runs it and writes the table and figure of
  * docs/performance.md; tests/ionic/test_crn_schemes.c asserts the default.
  *

@@ -35,7 +35,8 @@ foreach(spec "control;1000;100;true" "control;333.333;100;true" "af3;1000;100;tr
   set_tests_properties(${name} PROPERTIES TIMEOUT 90 LABELS "single_cell" ENVIRONMENT "${CARDEM_TEST_ENV}")
 endforeach()
 
-# The SAC's charge split in the CRN-family kernel (issue 4 item 4); compiles
+# The SAC's charge split in the CRN-family kernel (docs/results/single_cell.md,
+# "SAC charge split"); compiles
 # the kernel source like tests/ionic.
 add_executable(test_sac_charge test_sac_charge.c ${PROJECT_SOURCE_DIR}/modules/ionic/crn1998_model.c)
 target_include_directories(test_sac_charge PRIVATE ${PROJECT_SOURCE_DIR}/modules/ionic)
@@ -43,7 +44,7 @@ target_link_libraries(test_sac_charge PRIVATE PkgConfig::CHECK m)
 add_test(NAME sac_charge_split COMMAND test_sac_charge)
 set_tests_properties(sac_charge_split PROPERTIES TIMEOUT 60 LABELS "single_cell")
 
-# Two-way troponin Ca2+ coupling (issue 17 item 4): the charge invariant with
+# Two-way troponin Ca2+ coupling (docs/models/rice2008.md): the charge invariant with
 # Rice's troponin in the balance is constant to rounding, one-way too.
 add_test(NAME troponin_coupling_conserves_ca
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_troponin_coupling.py $<TARGET_FILE:cardem>

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Ablation without recompiling (issue 4 item 7): the M case
+# Ablation without recompiling (docs/results/single_cell.md): the M case
 # (pipelines/single_cell/M.yaml) without its sac stage (--set stages.sac=~) and M with
 # --set stages.sac.G=0 give the same V (to round-off; in fact bit for bit),
 # and M with the SAC differs from both. All three start from one short

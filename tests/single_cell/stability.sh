@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Stability of the coupled single cell (issue 4 item 8): colman2013 + sac +
+# Stability of the coupled single cell (docs/results/single_cell.md): colman2013 + sac +
 # rice2008 + cell_strain at the default dt (0.02 ms), stretched to SL 2.2 um
 # for 2 s (pipelines/pace/colman2013_<set>_sac.yaml) and then paced BEATS
 # beats at PERIOD ms. After the run, from the 1 ms probe trace: every value

@@ -1,5 +1,5 @@
 /* test_sac_charge.c — the SAC's charge in the CRN-family kernel's
- * concentrations (issue 4 item 4): I_SAC, equally permeable to Na+, K+ and
+ * concentrations: I_SAC, equally permeable to Na+, K+ and
  * Ca2+, is split into equal current thirds (docs/results/single_cell.md,
  * "SAC charge split"): per step dNai = dKi = -dt I_SAC / (3 F V_i) and
  * d(total myoplasmic Ca2+) = -dt I_SAC / (6 F V_i), so the charge
