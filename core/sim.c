@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "params.h"
+#include "selector.h"
 #include "sim_impl.h"
 #include "tissue.h"
 

@@ -605,16 +605,11 @@ static char *many_keys(size_t n, int dup)
 
 static double parse_seconds(const char *t)
 {
-    double best = 1e9;
-    for (int r = 0; r < 5; r++) {
-        struct timespec a, b;
-        clock_gettime(CLOCK_MONOTONIC, &a);
-        cdm_ynode_free(parse_ok(t));
-        clock_gettime(CLOCK_MONOTONIC, &b);
-        double s = (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
-        best = s < best ? s : best;
-    }
-    return best;
+    struct timespec a, b; /* this thread's CPU time: a busy machine's other work is not counted */
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &a);
+    cdm_ynode_free(parse_ok(t));
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &b);
+    return (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
 }
 
 START_TEST(parse_time_linear)
@@ -623,11 +618,19 @@ START_TEST(parse_time_linear)
     char *t = many_keys(50000, 1);
     parse_refused(t, 50001, 1, "duplicate key 'k0'");
     free(t);
-    /* ... and 10x the keys take < 20x the time (quadratic would be 100x) */
-    char *small = many_keys(20000, 0), *large = many_keys(200000, 0);
-    double ts = parse_seconds(small), tl = parse_seconds(large);
-    fprintf(stderr, "parse_time_linear: %.4f s / %.4f s\n", tl, ts);
-    ck_assert_msg(tl < 20 * ts, "200,000 keys %.4f s against 20,000 keys %.4f s: %.1fx", tl, ts, tl / ts);
+    /* ... and 10x the keys take < 20x the time (quadratic would be 100x).
+     * Sizes that stay in the caches (40,000 keys: ~5 MB of tree), so that
+     * the ratio is the algorithm's, not the memory's; the best of seven
+     * interleaved trials of each, in CPU time, so that a busy machine does not decide. */
+    char *small = many_keys(4000, 0), *large = many_keys(40000, 0);
+    double ts = 1e9, tl = 1e9;
+    for (int r = 0; r < 7; r++) {
+        double a = parse_seconds(small), b = parse_seconds(large);
+        ts = a < ts ? a : ts;
+        tl = b < tl ? b : tl;
+    }
+    fprintf(stderr, "parse_time_linear: 40,000 keys %.5f s, 4,000 keys %.5f s: %.1fx\n", tl, ts, tl / ts);
+    ck_assert_msg(tl < 20 * ts, "40,000 keys %.5f s against 4,000 keys %.5f s: %.1fx", tl, ts, tl / ts);
     free(small);
     free(large);
 }
