@@ -15,6 +15,21 @@ option(CARDEM_WERROR "Treat warnings as errors" OFF)
 if(CARDEM_WERROR)
   add_compile_options(-Werror)
 endif()
+# ASan + UBSan on every target, modules included (scripts/test.sh --sanitize).
+option(CARDEM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(CARDEM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# libFuzzer coverage on every target and the harnesses of tests/fuzz
+# (bench/run_fuzz.sh; clang only).
+option(CARDEM_FUZZ "Build the libFuzzer harnesses of tests/fuzz (needs clang)" OFF)
+if(CARDEM_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CARDEM_FUZZ needs clang: CC=clang cmake -DCARDEM_FUZZ=ON ...")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)

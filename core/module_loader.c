@@ -185,7 +185,11 @@ int cdm_module_open_path(const char *path, cdm_module *out, cdm_err *err)
 
 void cdm_module_close(cdm_module *m)
 {
-    if (m->handle)
+    /* CARDEM_RESIDENT_MODULES=1 keeps modules mapped after close, so that
+     * leak checkers (LeakSanitizer, valgrind) can name a module's frames
+     * (GLib's G_DEBUG=resident-modules does the same for its plugins). */
+    const char *resident = getenv("CARDEM_RESIDENT_MODULES");
+    if (m->handle && !(resident && strcmp(resident, "1") == 0))
         dlclose(m->handle);
     free(m->name);
     free(m->path);

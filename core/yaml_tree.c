@@ -367,6 +367,12 @@ static int scalar(builder_s *b, const yaml_event_t *ev)
     n->quoted = ev->data.scalar.style == YAML_SINGLE_QUOTED_SCALAR_STYLE ||
                 ev->data.scalar.style == YAML_DOUBLE_QUOTED_SCALAR_STYLE;
     size_t index = 0;
+    if (ev->data.scalar.anchor && b->depth && b->stack[b->depth - 1].node->kind == CDM_YMAP &&
+        !b->stack[b->depth - 1].key) {
+        cdm_ynode_free(n);
+        return cdm_err_at(b->err, CARDEM_EINVAL, mark_of(b->file, ev->start_mark),
+                          "a key may not carry an anchor ('&%s'); put it on the value", ev->data.scalar.anchor);
+    }
     if (ev->data.scalar.anchor && (rc = add_anchor(b, ev->data.scalar.anchor, n, &index))) {
         cdm_ynode_free(n);
         return rc;

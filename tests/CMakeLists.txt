@@ -24,7 +24,7 @@ function(cardem_add_check_test name)
   endif()
 endfunction()
 
-foreach(dir modules core ionic fibroblast myofilament sac single_cell coupling tissue dem analysis scripts conformance cli tools sdk)
+foreach(dir modules core ionic fibroblast myofilament sac single_cell coupling tissue dem analysis scripts conformance cli tools sdk fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

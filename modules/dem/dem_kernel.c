@@ -919,9 +919,40 @@ int dem_pass_vector_width(const dem_system *s)
     return 1;
 }
 
-/* The ring of records of a fused pass, one per thread, kept between calls. */
+/* The ring of records of a fused pass, one per thread, kept between calls.
+ * Each thread's ring is also listed in ring_all (a slot per thread, taken
+ * once), so that unloading the module frees every thread's ring, not only
+ * the unloading thread's. */
+#define RING_THREADS 1024
 static _Thread_local double *ring_buf;
 static _Thread_local size_t ring_cap;
+static _Thread_local int ring_slot = -1;
+static double *_Atomic ring_all[RING_THREADS];
+static atomic_int ring_slots;
+
+static double *ring_grow(size_t need)
+{
+    if (ring_slot < 0) {
+        int k = atomic_fetch_add(&ring_slots, 1);
+        if (k >= RING_THREADS)
+            return NULL; /* no slot to free it by: the caller works without a ring */
+        ring_slot = k;
+    }
+    double *r = realloc(ring_buf, need * sizeof *r);
+    if (r) {
+        ring_buf = r;
+        ring_cap = need;
+        atomic_store(&ring_all[ring_slot], r);
+    }
+    return r;
+}
+
+__attribute__((destructor)) static void ring_free_all(void)
+{
+    int n = atomic_load(&ring_slots);
+    for (int k = 0; k < n && k < RING_THREADS; k++)
+        free(atomic_exchange(&ring_all[k], NULL));
+}
 
 /* Body A's sum is complete: fused, gather the bonds whose j it holds from
  * the ring (when all their owners are in this pass) and kick, as
@@ -966,13 +997,8 @@ static size_t pass_run(dem_system *s, size_t b0, size_t b1, const dem_pass_opts 
                   .rmask = SIZE_MAX, .b0 = (uint32_t)b0, .b1 = (uint32_t)b1};
     if (fused) {
         size_t need = 3 * (s->ring_mask + 1);
-        if (ring_cap < need) {
-            double *r = realloc(ring_buf, need * sizeof *r);
-            if (r) {
-                ring_buf = r;
-                ring_cap = need;
-            }
-        }
+        if (ring_cap < need)
+            ring_grow(need);
         if (ring_cap >= need) {
             E.fused = 1;
             E.rb = ring_buf;

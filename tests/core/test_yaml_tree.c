@@ -505,6 +505,8 @@ START_TEST(parse_aliases)
     parse_refused("a: *nothing\n", 1, 4, "names no anchor '&nothing'");
     parse_refused("a: &x [1, *x]\n", 1, 11, "recursive alias");
     parse_refused("a: &x [1]\n*x : 2\n", 2, 1, "a key must be a plain name");
+    /* found by fuzz_pipeline: an anchored key was freed once its text became the key */
+    parse_refused("&k a: 1\nb: *k\n", 1, 1, "a key may not carry an anchor ('&k')");
 }
 END_TEST
 
