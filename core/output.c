@@ -14,8 +14,12 @@ typedef struct {
     hid_t dset;
     double *buf;
     size_t n, cap;   /* buffered samples */
+    size_t chunk;    /* samples per chunk: a flush writes whole chunks only */
     hsize_t written; /* samples in the file */
 } series_t;
+
+/* A chunk of a series holds at most this many samples (512 KiB). */
+#define SERIES_CHUNK_MAX 65536
 
 typedef struct {
     hid_t dset;
@@ -143,6 +147,17 @@ static int write_whole(cdm_output *o, const char *path, hid_t ftype, hid_t mtype
 int cdm_output_write_array(cdm_output *o, const char *path, const double *v, size_t n, const char *unit)
 {
     hsize_t dims[1] = {n};
+    /* An existing dataset of this length is written in place (the analysis
+     * results at every flush): nothing moves in the file. */
+    hid_t d = H5Lexists(o->file, path, H5P_DEFAULT) > 0 ? H5Dopen2(o->file, path, H5P_DEFAULT) : H5I_INVALID_HID;
+    if (d >= 0) {
+        hid_t fs = H5Dget_space(d);
+        hssize_t have = H5Sget_simple_extent_npoints(fs);
+        H5Sclose(fs);
+        herr_t rc = have != (hssize_t)n ? -1 : (n ? H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) : 0);
+        H5Dclose(d);
+        return rc < 0 ? (o->failed = CARDEM_EIO) : 0;
+    }
     return write_whole(o, path, H5T_NATIVE_DOUBLE, H5T_NATIVE_DOUBLE, v, 1, dims, unit);
 }
 
@@ -151,6 +166,11 @@ int cdm_output_write_int64_rows(cdm_output *o, const char *path, const int64_t *
 {
     hsize_t dims[2] = {rows, cols};
     return write_whole(o, path, H5T_STD_I64LE, H5T_NATIVE_INT64, v, 2, dims, unit);
+}
+
+int cdm_output_exists(cdm_output *o, const char *path)
+{
+    return H5Lexists(o->file, path, H5P_DEFAULT) > 0;
 }
 
 int cdm_output_write_text(cdm_output *o, const char *path, const char *text)
@@ -173,13 +193,18 @@ int cdm_output_write_text(cdm_output *o, const char *path, const char *text)
     return rc < 0 ? (o->failed = CARDEM_EIO) : 0;
 }
 
-/* An extendible dataset of doubles: rank 1 (samples) or 2 (rows of w). */
-static hid_t create_extendible(cdm_output *o, const char *path, const char *unit, int rank, hsize_t w, int single)
+/* An extendible dataset of doubles: rank 1 (samples, `len` per chunk) or 2
+ * (rows of w). */
+static hid_t create_extendible(cdm_output *o, const char *path, const char *unit, int rank, hsize_t w, int single,
+                               hsize_t len)
 {
     hsize_t dims[2] = {0, w}, maxd[2] = {H5S_UNLIMITED, w};
-    /* Series: 4096 samples per chunk. Snapshots: one row per chunk, capped
-     * near 1 MiB; a snapshot is written once and read whole or by cells. */
-    hsize_t chunk[2] = {rank == 1 ? 4096 : 1, w > 131072 ? 131072 : w};
+    /* Series: the samples of one flush interval per chunk. Snapshots: one
+     * row per chunk, capped near 1 MiB; a snapshot is written once and
+     * read whole or by cells. Either way no chunk is ever written twice:
+     * a rewritten compressed chunk moves in the file, and a kill between
+     * the move and the next flush of the index left it unreadable. */
+    hsize_t chunk[2] = {rank == 1 ? len : 1, w > 131072 ? 131072 : w};
     hid_t space = H5Screate_simple(rank, dims, maxd);
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_chunk(dcpl, rank, chunk);
@@ -198,9 +223,10 @@ static hid_t create_extendible(cdm_output *o, const char *path, const char *unit
     return d;
 }
 
-int cdm_output_series(cdm_output *o, const char *path, const char *unit, size_t *id)
+int cdm_output_series(cdm_output *o, const char *path, const char *unit, size_t chunk, size_t *id)
 {
-    hid_t d = create_extendible(o, path, unit, 1, 0, 0);
+    chunk = chunk < 1 ? 1 : chunk > SERIES_CHUNK_MAX ? SERIES_CHUNK_MAX : chunk;
+    hid_t d = create_extendible(o, path, unit, 1, 0, 0, chunk);
     if (d < 0)
         return o->failed = CARDEM_EIO;
     series_t *s = realloc(o->series, (o->n_series + 1) * sizeof *s);
@@ -211,6 +237,7 @@ int cdm_output_series(cdm_output *o, const char *path, const char *unit, size_t 
     o->series = s;
     memset(&s[o->n_series], 0, sizeof *s);
     s[o->n_series].dset = d;
+    s[o->n_series].chunk = chunk;
     *id = o->n_series++;
     return 0;
 }
@@ -250,7 +277,7 @@ static int append(hid_t d, int rank, hsize_t *have, const double *v, size_t n, s
 
 int cdm_output_snapshot(cdm_output *o, const char *path, const char *unit, size_t n_cells, int single, size_t *id)
 {
-    hid_t d = create_extendible(o, path, unit, 2, n_cells, single);
+    hid_t d = create_extendible(o, path, unit, 2, n_cells, single, 1);
     if (d < 0)
         return o->failed = CARDEM_EIO;
     snapshot_t *s = realloc(o->snaps, (o->n_snaps + 1) * sizeof *s);
@@ -273,15 +300,19 @@ int cdm_output_snapshot_push(cdm_output *o, size_t id, const double *row)
     return rc ? (o->failed = rc) : 0;
 }
 
-int cdm_output_flush(cdm_output *o, cdm_err *err)
+/* Write the buffered samples of every series: the whole chunks among them
+ * (the rest waits for the next flush), or all of them when final. */
+static int flush(cdm_output *o, int final, cdm_err *err)
 {
     for (size_t i = 0; i < o->n_series && !o->failed; i++) {
         series_t *s = &o->series[i];
-        if (s->n) {
-            int rc = append(s->dset, 1, &s->written, s->buf, s->n, 1);
+        size_t n = final ? s->n : s->n / s->chunk * s->chunk;
+        if (n) {
+            int rc = append(s->dset, 1, &s->written, s->buf, n, 1);
             if (rc)
                 o->failed = rc;
-            s->n = 0;
+            memmove(s->buf, s->buf + n, (s->n - n) * sizeof *s->buf);
+            s->n -= n;
         }
     }
     if (!o->failed && H5Fflush(o->file, H5F_SCOPE_GLOBAL) < 0)
@@ -292,11 +323,16 @@ int cdm_output_flush(cdm_output *o, cdm_err *err)
     return 0;
 }
 
+int cdm_output_flush(cdm_output *o, cdm_err *err)
+{
+    return flush(o, 0, err);
+}
+
 int cdm_output_close(cdm_output *o, cdm_err *err)
 {
     if (!o)
         return 0;
-    int rc = cdm_output_flush(o, err);
+    int rc = flush(o, 1, err);
     for (size_t i = 0; i < o->n_series; i++) {
         H5Dclose(o->series[i].dset);
         free(o->series[i].buf);

@@ -27,7 +27,8 @@ int cdm_output_attr_string(cdm_output *o, const char *group, const char *name, c
 int cdm_output_attr_double(cdm_output *o, const char *group, const char *name, double value);
 /** Store a 64-bit integer attribute on group `group`. */
 int cdm_output_attr_int64(cdm_output *o, const char *group, const char *name, long long value);
-/** Store a whole 1-D dataset of doubles with a unit attribute (NULL: ""). */
+/** Store a whole 1-D dataset of doubles with a unit attribute (NULL: "");
+ *  an existing one of the same length is overwritten in place. */
 int cdm_output_write_array(cdm_output *o, const char *path, const double *v, size_t n, const char *unit);
 /** Store a whole 2-D dataset of int64, rows x cols, with a unit attribute. */
 int cdm_output_write_int64_rows(cdm_output *o, const char *path, const int64_t *v, size_t rows, size_t cols,
@@ -35,8 +36,14 @@ int cdm_output_write_int64_rows(cdm_output *o, const char *path, const int64_t *
 /** Store a string dataset (e.g. the pipeline text) with unit "text". */
 int cdm_output_write_text(cdm_output *o, const char *path, const char *text);
 
-/** Declare a 1-D extendible series at path (parents created); id returned. */
-int cdm_output_series(cdm_output *o, const char *path, const char *unit, size_t *id);
+/** Does path (a group or dataset) exist in the file? */
+int cdm_output_exists(cdm_output *o, const char *path);
+
+/** Declare a 1-D extendible series at path (parents created); id returned.
+ *  chunk: the samples the run makes between two flushes (capped at 65536):
+ *  a flush writes whole chunks only, so that no chunk is written twice and
+ *  a killed run leaves every series readable up to its last flush. */
+int cdm_output_series(cdm_output *o, const char *path, const char *unit, size_t chunk, size_t *id);
 /** Append one sample to series id (buffered until the next flush). */
 int cdm_output_series_push(cdm_output *o, size_t id, double value);
 
@@ -46,9 +53,9 @@ int cdm_output_snapshot(cdm_output *o, const char *path, const char *unit, size_
 /** Append one row (n_cells values) to snapshot id. */
 int cdm_output_snapshot_push(cdm_output *o, size_t id, const double *row);
 
-/** Write buffered samples and flush the file to disk. */
+/** Write the buffered samples that fill whole chunks and flush the file. */
 int cdm_output_flush(cdm_output *o, cdm_err *err);
-/** Flush and close; returns the first error seen. */
+/** Write every buffered sample, flush and close; returns the first error seen. */
 int cdm_output_close(cdm_output *o, cdm_err *err);
 
 #endif

@@ -222,6 +222,7 @@ int cdm_output_analysis(cdm_sim *sim)
         char key[240], g[256];
         cdm_instance_key(sim, k, key, sizeof key);
         snprintf(g, sizeof g, "/analysis/%s", strchr(key, ':') + 1);
+        int again = cdm_output_exists(sim->out, g); /* written at an earlier flush: arrays in place, params kept */
         for (size_t i = 0; i < in->n_states && !rc; i++) {
             const cardem_state_array *sa = &in->states[i];
             char path[400];
@@ -237,11 +238,20 @@ int cdm_output_analysis(cdm_sim *sim)
             }
         }
         const cardem_module_desc *d = in->mod.desc;
-        for (size_t i = 0; i < d->n_params && !rc; i++)
+        for (size_t i = 0; i < d->n_params && !rc && !again; i++)
             rc = cdm_output_attr_double(sim->out, g, d->params[i].name, in->params[i]);
     }
     free(v);
     return rc;
+}
+
+/* Samples a series sampled every `every` steps takes between two flushes:
+ * its chunk (cdm_output_series). */
+static size_t samples_per_flush(const cdm_sim *sim, long every)
+{
+    const cdm_pipeline *p = sim->p;
+    long flush = cdm_steps_of(p->output.flush_every_ms > 0 ? p->output.flush_every_ms : 100, p->dt_ms);
+    return every > 0 && flush / every > 0 ? (size_t)(flush / every) : 1;
 }
 
 static int add_trace(cdm_sim *sim, cdm_probe *pr, const char *path, const char *unit, const double *src)
@@ -251,7 +261,7 @@ static int add_trace(cdm_sim *sim, cdm_probe *pr, const char *path, const char *
         return CARDEM_ENOMEM;
     pr->traces = t;
     t[pr->n_traces].src = src;
-    int rc = cdm_output_series(sim->out, path, unit, &t[pr->n_traces].series);
+    int rc = cdm_output_series(sim->out, path, unit, samples_per_flush(sim, pr->every_steps), &t[pr->n_traces].series);
     pr->n_traces++;
     return rc;
 }
@@ -271,7 +281,7 @@ int cdm_output_probes_setup(cdm_sim *sim)
         pr->every_steps = s->every_ms > 0 ? cdm_steps_of(s->every_ms, p->dt_ms) : 1;
         char path[512];
         snprintf(path, sizeof path, "/probes/%s/time_ms", s->label);
-        rc = cdm_output_series(sim->out, path, "ms", &pr->time_series);
+        rc = cdm_output_series(sim->out, path, "ms", samples_per_flush(sim, pr->every_steps), &pr->time_series);
         snprintf(path, sizeof path, "/probes/%s", s->label);
         rc |= cdm_output_attr_double(sim->out, path, "cell", (double)s->cell);
         rc |= cdm_output_attr_double(sim->out, path, "every_ms", (double)pr->every_steps * p->dt_ms);
@@ -326,7 +336,9 @@ int cdm_output_snapshots_setup(cdm_sim *sim)
     sim->snap_fields = calloc(os->n_snapshot_fields, sizeof *sim->snap_fields);
     if (!sim->snap_ids || !sim->snap_fields)
         return CARDEM_ENOMEM;
-    int rc = cdm_output_series(sim->out, "/fields/time_ms", "ms", &sim->snap_time);
+    int rc = cdm_output_series(sim->out, "/fields/time_ms", "ms",
+                               samples_per_flush(sim, cdm_steps_of(os->snapshot_every_ms, sim->p->dt_ms)),
+                               &sim->snap_time);
     for (size_t i = 0; i < os->n_snapshot_fields && !rc; i++) {
         size_t f = cdm_sim_field_id(sim, os->snapshot_fields[i]);
         char path[300];

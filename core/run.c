@@ -206,6 +206,10 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
         int last_step = sim->step == end_step;
         if (!rc && (sim->step % flush_every == 0 || last_step)) {
             rc = check_finite(sim, tn, err);
+            /* the analysis results as they stand go with every flush, so a
+             * killed run keeps them too */
+            if (!rc && sim->out && (rc = cdm_output_analysis(sim)))
+                cdm_errf(err, rc, "%s: %s while writing the analysis results", sim->output_path, cdm_strerror(rc));
             if (!rc && sim->out)
                 rc = cdm_output_flush(sim->out, err);
         }

@@ -161,6 +161,79 @@ PY
   expect_bad zeroed-checkpoint "zero\.ckpt\.h5: .*damaged; restore from an earlier one" \
     run "$tmp/good.yaml" --set time.duration_ms=40 --restore "$tmp/zero.ckpt.h5"
   ;;
+crash_consistency)
+  # kill -9 at random moments: every dataset reads back whole, each probe's
+  # traces hold whole flush intervals (1,000 samples of 0.1 ms per 100 ms
+  # flush; within one interval of each other when the kill fell inside a
+  # flush), /analysis is there; a tissue with snapshots likewise.
+  cat > "$tmp/cells.yaml" <<YAML
+tissue: {layout: cells, count: 2}
+time: {duration_ms: 1000000, dt_ms: 0.02}
+stages:
+  ionic: {module: courtemanche1998}
+  analysis: {module: activation}
+stimuli:
+  - {name: pace, start_ms: 10, period_ms: 1000, count: 100000, duration_ms: 2, amplitude_nA: 2}
+probes:
+  - {label: c0, cell: 0, fields: [Vm], states: all, every_ms: 0.1}
+output: {file: $tmp/cells.h5, flush_every_ms: 100}
+YAML
+  cat > "$tmp/tissue.yaml" <<YAML
+tissue: {layout: fibres, cells_x: 60, cells_y: 40, seed: 1}
+time: {duration_ms: 100000, dt_ms: 0.02}
+stages:
+  coupling: {module: gap_junction, D_nS: 600}
+  ionic: {module: courtemanche1998}
+  mechanics: {module: static_grid}
+  analysis: {module: activation}
+stimuli:
+  - {name: pace, start_ms: 1, period_ms: 400, count: 1000, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [36, 40]}}
+probes:
+  - {label: a, cell: 1230, fields: [Vm, I_gap], every_ms: 0.1}
+output: {file: $tmp/tissue.h5, flush_every_ms: 10, snapshot_every_ms: 1, snapshot_fields: [Vm]}
+YAML
+  check_h5() {
+    "$py" - "$1" "$2" <<'PY'
+import sys, h5py, numpy as np
+path, per_flush = sys.argv[1], int(sys.argv[2])
+with h5py.File(path, "r") as f:
+    names = []
+    f.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
+    for n in names:
+        try:
+            f[n][()]
+        except Exception as e:
+            sys.exit("%s: %s unreadable after kill -9: %s" % (path, n, e))
+    assert "analysis" in f and len(f["analysis"]), "%s: no /analysis after kill -9" % path
+    for label, g in f["probes"].items():
+        lens = {n: g[n].shape[0] for n in names if n.startswith("probes/%s/" % label) for n in [n[len("probes/%s/" % label):]]}
+        assert all(n % per_flush == 0 for n in lens.values()), "%s: probe %s: not whole flushes: %s" % (path, label, lens)
+        assert max(lens.values()) - min(lens.values()) <= per_flush, "%s: probe %s: %s" % (path, label, lens)
+        t = g["time_ms"][()]
+        assert t.size < 2 or np.allclose(np.diff(t), 0.1), "%s: probe %s: time axis broken" % (path, label)
+    if "fields" in f:
+        n = f["fields/time_ms"].shape[0]
+        assert abs(f["fields/Vm"].shape[0] - n) <= 10, "%s: %d snapshots, %d times" % (path, f["fields/Vm"].shape[0], n)
+    print("%d datasets whole, %s" % (len(names), {k: g["time_ms"].shape[0] for k, g in f["probes"].items()}))
+PY
+  }
+  for d in 0.4 0.9 1.3 1.8 2.6 3.5; do
+    rm -f "$tmp/cells.h5"
+    "$cardem" run "$tmp/cells.yaml" --quiet 2> /dev/null & pid=$!
+    sleep "$d"; kill -9 $pid; wait $pid 2> /dev/null
+    [ -f "$tmp/cells.h5" ] || fail "cells: no output file after ${d} s"
+    out=$(check_h5 "$tmp/cells.h5" 1000) || fail "cells, killed after $d s: $out"
+    echo "ok: cells killed after $d s: $out"
+  done
+  for d in 1.5 2.5 4; do
+    rm -f "$tmp/tissue.h5"
+    "$cardem" run "$tmp/tissue.yaml" --quiet --threads 1 2> /dev/null & pid=$!
+    sleep "$d"; kill -9 $pid; wait $pid 2> /dev/null
+    [ -f "$tmp/tissue.h5" ] || fail "tissue: no output file after ${d} s"
+    out=$(check_h5 "$tmp/tissue.h5" 100) || fail "tissue, killed after $d s: $out"
+    echo "ok: tissue killed after $d s: $out"
+  done
+  ;;
 tissue_bad_input)
   # the gap_junction conformance scene: 20 x 24 fibres, S1 to rows 18-23
   g="$src/pipelines/modules/gap_junction.yaml"
