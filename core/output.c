@@ -6,9 +6,11 @@
 
 #include <errno.h>
 #include <hdf5.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 
 typedef struct {
     hid_t dset;
@@ -64,6 +66,16 @@ int cdm_output_open(cdm_output **out, const char *path, cdm_err *err)
     cdm_output *o = calloc(1, sizeof *o);
     if (!o)
         return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
+    /* An existing file is replaced, as LAMMPS and openCARP replace theirs,
+     * but never without a word (docs/reliability.md). */
+    struct stat st;
+    if (stat(path, &st) == 0 && S_ISREG(st.st_mode)) {
+        char when[32] = "?";
+        struct tm tm;
+        if (localtime_r(&st.st_mtime, &tm))
+            strftime(when, sizeof when, "%Y-%m-%d %H:%M", &tm);
+        fprintf(stderr, "cardem: note: replacing %s (%.3g MB, written %s)\n", path, (double)st.st_size / 1e6, when);
+    }
     o->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     if (o->file < 0) {
         free(o);

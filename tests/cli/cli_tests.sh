@@ -136,6 +136,10 @@ run_faults)
   expect_bad restore-is-output "--restore $tmp/first\.ckpt\.h5 is the output file" \
     run "$tmp/good.yaml" --set time.duration_ms=40 --restore "$tmp/first.ckpt.h5" --output "$tmp/first.ckpt.h5"
   [ -s "$tmp/first.ckpt.h5" ] || fail "restore-is-output: the checkpoint was damaged"
+  "$cardem" run "$tmp/good.yaml" --output "$tmp/first.h5" --quiet 2> "$tmp/err" || fail "second run into first.h5"
+  grep -q "^cardem: note: replacing $tmp/first\.h5 ([0-9.]* MB, written 20[0-9-]* [0-9:]*)$" "$tmp/err" \
+    || fail "an existing output replaced without a word: $(cat "$tmp/err")"
+  echo "ok: replacing-output: $(head -1 "$tmp/err")"
   expect_bad directory-pipeline "$tmp: is a directory; give a YAML file" run "$tmp"
   expect_bad scalar-with-commas "--set probes\.0\.fields:1:1: probes\[0\]\.fields: 'Vm, I_stim' is one value; write a list: \[Vm, I_stim\]" \
     run "$tmp/good.yaml" --set 'probes.0.fields=Vm, I_stim'
