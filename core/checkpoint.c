@@ -143,8 +143,12 @@ int cdm_checkpoint_read(cdm_sim *sim, const char *path, cdm_err *err)
     cdm_h5_get_double(root, "step", &step);
     cdm_h5_get_double(root, "dt_ms", &dt);
     cdm_h5_get_double(root, "n_cells", &ncells);
-    if (strcmp(fmt, CKPT_FORMAT) != 0)
+    if (strcmp(fmt, CKPT_FORMAT) != 0) {
+        for (char *c = fmt; *c; c++) /* the message is one printable line, whatever the file holds */
+            if ((unsigned char)*c < 0x20 || (unsigned char)*c > 0x7e)
+                *c = '?';
         rc = cdm_errf(err, CARDEM_ESTATE, "%s: not a cardem checkpoint (format '%s')", path, fmt);
+    }
     else if (major != CARDEM_ABI_MAJOR)
         rc = cdm_errf(err, CARDEM_ESTATE, "%s: checkpoint of ABI major %g, this core has %d", path, major,
                       CARDEM_ABI_MAJOR);
@@ -153,9 +157,9 @@ int cdm_checkpoint_read(cdm_sim *sim, const char *path, cdm_err *err)
     else if (dt != sim->p->dt_ms)
         rc = cdm_errf(err, CARDEM_ESTATE, "%s: checkpoint was run with dt_ms = %g, the pipeline has %g", path, dt,
                       sim->p->dt_ms);
-    else if (step < 0 || step > (double)sim->p->n_steps)
-        rc = cdm_errf(err, CARDEM_ESTATE, "%s: checkpoint at step %g is beyond the pipeline's %ld steps", path, step,
-                      sim->p->n_steps);
+    else if (!(step >= 0 && step <= (double)sim->p->n_steps && step == floor(step)))
+        rc = cdm_errf(err, CARDEM_ESTATE, "%s: checkpoint at step %g is not a step of this pipeline (0 to %ld)", path,
+                      step, sim->p->n_steps);
     if (!rc) {
         /* A field nobody writes (an optional read, zeros) may be missing
          * from a checkpoint of a pipeline whose modules did not declare it
