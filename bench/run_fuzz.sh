@@ -48,10 +48,10 @@ w=$b/fuzz/$TARGET
 mkdir -p "$w/corpus" "$w/seeds" "$w/artifacts"
 i=0
 if [ "$TARGET" = pipeline ]; then
-    seeds="$(find "$root/pipelines" -name '*.yaml') $(ls "$root"/tests/fuzz/regressions/* 2> /dev/null)"
+    seeds="$(find "$root/pipelines" -name '*.yaml') $(ls "$root"/tests/fuzz/regressions/* 2> /dev/null || true)"
     dict=-dict=$root/tests/fuzz/pipeline.dict
 else
-    seeds="$(ls "$root"/tests/fuzz/checkpoint_seeds/* "$root"/tests/fuzz/regressions/checkpoint/* 2> /dev/null)"
+    seeds="$(ls "$root"/tests/fuzz/checkpoint_seeds/* "$root"/tests/fuzz/regressions/checkpoint/* 2> /dev/null || true)"
     dict=
 fi
 for f in $seeds; do

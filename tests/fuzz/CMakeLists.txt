@@ -7,7 +7,7 @@ target_compile_definitions(fuzz_replay_pipeline PRIVATE _GNU_SOURCE)
 target_link_libraries(fuzz_replay_pipeline PRIVATE cardem_core)
 add_dependencies(fuzz_replay_pipeline cardem)
 file(GLOB_RECURSE fuzz_seeds ${PROJECT_SOURCE_DIR}/pipelines/*.yaml)
-file(GLOB fuzz_regressions ${CMAKE_CURRENT_SOURCE_DIR}/regressions/*)
+file(GLOB fuzz_regressions LIST_DIRECTORIES false ${CMAKE_CURRENT_SOURCE_DIR}/regressions/*)
 add_test(NAME fuzz_replay_pipeline COMMAND fuzz_replay_pipeline ${fuzz_seeds} ${fuzz_regressions})
 set_tests_properties(fuzz_replay_pipeline PROPERTIES TIMEOUT 300 LABELS "fuzz" ENVIRONMENT "${CARDEM_TEST_ENV}")
 
