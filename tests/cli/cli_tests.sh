@@ -196,6 +196,9 @@ probes:
   - {label: a, cell: 1230, fields: [Vm, I_gap], every_ms: 0.1}
 output: {file: $tmp/tissue.h5, flush_every_ms: 10, snapshot_every_ms: 1, snapshot_fields: [Vm]}
 YAML
+  # the random moment is counted from the output file's creation (a busy
+  # machine or a sanitizer build may take a second to get there)
+  started() { for _ in $(seq 600); do [ -f "$1" ] && return 0; sleep 0.05; done; fail "$1 not created in 30 s"; }
   check_h5() {
     "$py" - "$1" "$2" <<'PY'
 import sys, h5py, numpy as np
@@ -224,7 +227,7 @@ PY
   for d in 0.4 0.9 1.3 1.8 2.6 3.5; do
     rm -f "$tmp/cells.h5"
     "$cardem" run "$tmp/cells.yaml" --quiet 2> /dev/null & pid=$!
-    sleep "$d"; kill -9 $pid; wait $pid 2> /dev/null
+    started "$tmp/cells.h5"; sleep "$d"; kill -9 $pid; wait $pid 2> /dev/null
     [ -f "$tmp/cells.h5" ] || fail "cells: no output file after ${d} s"
     out=$(check_h5 "$tmp/cells.h5" 1000) || fail "cells, killed after $d s: $out"
     echo "ok: cells killed after $d s: $out"
@@ -232,7 +235,7 @@ PY
   for d in 1.5 2.5 4; do
     rm -f "$tmp/tissue.h5"
     "$cardem" run "$tmp/tissue.yaml" --quiet --threads 1 2> /dev/null & pid=$!
-    sleep "$d"; kill -9 $pid; wait $pid 2> /dev/null
+    started "$tmp/tissue.h5"; sleep "$d"; kill -9 $pid; wait $pid 2> /dev/null
     [ -f "$tmp/tissue.h5" ] || fail "tissue: no output file after ${d} s"
     out=$(check_h5 "$tmp/tissue.h5" 100) || fail "tissue, killed after $d s: $out"
     echo "ok: tissue killed after $d s: $out"
