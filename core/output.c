@@ -6,6 +6,7 @@
 
 #include <errno.h>
 #include <hdf5.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,6 +38,7 @@ struct cdm_output {
     snapshot_t *snaps;
     size_t n_snaps;
     int failed;
+    int swmr; /* in HDF5's single-writer mode: only data and extents change */
 };
 
 int cdm_mkdirs_for(const char *path)
@@ -76,7 +78,11 @@ int cdm_output_open(cdm_output **out, const char *path, cdm_err *err)
             strftime(when, sizeof when, "%Y-%m-%d %H:%M", &tm);
         fprintf(stderr, "cardem: note: replacing %s (%.3g MB, written %s)\n", path, (double)st.st_size / 1e6, when);
     }
-    o->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    /* The 1.10 file format: what the single-writer mode (cdm_output_swmr_begin) needs */
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    H5Pset_libver_bounds(fapl, H5F_LIBVER_V110, H5F_LIBVER_V110);
+    o->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+    H5Pclose(fapl);
     if (o->file < 0) {
         free(o);
         return cdm_errf(err, CARDEM_EIO, "%s: cannot create the HDF5 file (is the directory writable?)", path);
@@ -86,6 +92,17 @@ int cdm_output_open(cdm_output **out, const char *path, cdm_err *err)
     return 0;
 }
 
+/* A group's or dataset's creation properties with its attributes kept in
+ * its object header ("compact") however many there are: libhdf5 1.10.8
+ * crashes copying an object whose attributes went "dense" (more than 8, in
+ * the 1.10 file format this file uses), e.g. h5py's Group.copy of /meta. */
+static hid_t compact_attrs(hid_t cls)
+{
+    hid_t p = H5Pcreate(cls);
+    H5Pset_attr_phase_change(p, 4096, 4096);
+    return p;
+}
+
 /* Open group path, creating every missing level. */
 static hid_t group_at(hid_t file, const char *path)
 {
@@ -93,10 +110,27 @@ static hid_t group_at(hid_t file, const char *path)
         return H5Gopen2(file, "/", H5P_DEFAULT);
     hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
     H5Pset_create_intermediate_group(lcpl, 1);
+    hid_t gcpl = compact_attrs(H5P_GROUP_CREATE);
     hid_t g = H5Lexists(file, path, H5P_DEFAULT) > 0 ? H5Gopen2(file, path, H5P_DEFAULT)
-                                                      : H5Gcreate2(file, path, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+                                                      : H5Gcreate2(file, path, lcpl, gcpl, H5P_DEFAULT);
+    H5Pclose(gcpl);
     H5Pclose(lcpl);
     return g;
+}
+
+/* Create the group a new dataset at path will sit in, with compact
+ * attributes (lcpl's intermediate groups would get the default, dense). */
+static void parent_group(hid_t file, const char *path)
+{
+    char parent[512];
+    snprintf(parent, sizeof parent, "%s", path);
+    char *slash = strrchr(parent, '/');
+    if (!slash || slash == parent)
+        return;
+    *slash = '\0';
+    hid_t g = group_at(file, parent);
+    if (g >= 0)
+        H5Gclose(g);
 }
 
 int cdm_output_attr_string(cdm_output *o, const char *group, const char *name, const char *value)
@@ -136,14 +170,17 @@ static hid_t lcpl_intermediate(void)
     return lcpl;
 }
 
+
 /* A whole dataset of rank 1 or 2 (dims) of file type ftype from v of
  * memory type mtype, with its unit attribute ("" when unit is NULL). */
 static int write_whole(cdm_output *o, const char *path, hid_t ftype, hid_t mtype, const void *v, int rank,
                        const hsize_t *dims, const char *unit)
 {
     hid_t space = H5Screate_simple(rank, dims, NULL);
-    hid_t lcpl = lcpl_intermediate();
-    hid_t d = H5Dcreate2(o->file, path, ftype, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+    parent_group(o->file, path);
+    hid_t lcpl = lcpl_intermediate(), dcpl = compact_attrs(H5P_DATASET_CREATE);
+    hid_t d = H5Dcreate2(o->file, path, ftype, space, lcpl, dcpl, H5P_DEFAULT);
+    H5Pclose(dcpl);
     int empty = dims[0] == 0 || (rank == 2 && dims[1] == 0);
     herr_t rc = d < 0 ? -1 : (empty ? 0 : H5Dwrite(d, mtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, v));
     if (d >= 0) {
@@ -191,8 +228,9 @@ int cdm_output_write_text(cdm_output *o, const char *path, const char *text)
     H5Tset_size(type, H5T_VARIABLE);
     H5Tset_cset(type, H5T_CSET_UTF8);
     hid_t space = H5Screate(H5S_SCALAR);
-    hid_t lcpl = lcpl_intermediate();
-    hid_t d = H5Dcreate2(o->file, path, type, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t lcpl = lcpl_intermediate(), dcpl = compact_attrs(H5P_DATASET_CREATE);
+    hid_t d = H5Dcreate2(o->file, path, type, space, lcpl, dcpl, H5P_DEFAULT);
+    H5Pclose(dcpl);
     herr_t rc = d < 0 ? -1 : H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, &text);
     if (d >= 0) {
         if (cdm_h5_put_string(d, "unit", "text") != 0)
@@ -218,11 +256,17 @@ static hid_t create_extendible(cdm_output *o, const char *path, const char *unit
      * the move and the next flush of the index left it unreadable. */
     hsize_t chunk[2] = {rank == 1 ? len : 1, w > 131072 ? 131072 : w};
     hid_t space = H5Screate_simple(rank, dims, maxd);
-    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    hid_t dcpl = compact_attrs(H5P_DATASET_CREATE);
     H5Pset_chunk(dcpl, rank, chunk);
+    /* A chunk the file's index names but a kill kept from the disk (the
+     * extent of the last flush written, its data not) reads as NaN, not as
+     * zeros that look like samples (docs/output-format.md). */
+    const double nan = NAN;
+    H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &nan);
     if (rank == 2)
         H5Pset_shuffle(dcpl);
     H5Pset_deflate(dcpl, 1);
+    parent_group(o->file, path);
     hid_t lcpl = lcpl_intermediate();
     /* Values are always handed over as doubles; a single-precision file
      * type makes HDF5 convert them on write (half the disk). */
@@ -340,18 +384,55 @@ int cdm_output_flush(cdm_output *o, cdm_err *err)
     return flush(o, 0, err);
 }
 
+int cdm_output_swmr_begin(cdm_output *o, cdm_err *err)
+{
+    if (H5Fflush(o->file, H5F_SCOPE_GLOBAL) < 0 || H5Fstart_swmr_write(o->file) < 0)
+        return cdm_errf(err, o->failed = CARDEM_EIO, "%s: cannot start HDF5's single-writer mode", o->path);
+    o->swmr = 1;
+    return 0;
+}
+
+/* Every buffered sample written and the series and snapshots closed. */
+static int finish_data(cdm_output *o, cdm_err *err)
+{
+    int rc = flush(o, 1, err);
+    for (size_t i = 0; i < o->n_series; i++) {
+        if (o->series[i].dset >= 0)
+            H5Dclose(o->series[i].dset);
+        o->series[i].dset = H5I_INVALID_HID;
+    }
+    for (size_t i = 0; i < o->n_snaps; i++) {
+        if (o->snaps[i].dset >= 0)
+            H5Dclose(o->snaps[i].dset);
+        o->snaps[i].dset = H5I_INVALID_HID;
+    }
+    return rc;
+}
+
+int cdm_output_swmr_end(cdm_output *o, cdm_err *err)
+{
+    if (!o || !o->swmr)
+        return 0;
+    int rc = finish_data(o, err);
+    /* closed and opened again as usual: the file's consistency flags are
+     * cleared, and attributes may be added again */
+    if (H5Fclose(o->file) < 0 && !rc)
+        rc = cdm_errf(err, o->failed = CARDEM_EIO, "%s: closing failed", o->path);
+    o->swmr = 0;
+    o->file = H5Fopen(o->path, H5F_ACC_RDWR, H5P_DEFAULT);
+    if (o->file < 0 && !rc)
+        rc = cdm_errf(err, o->failed = CARDEM_EIO, "%s: cannot open it again after the run", o->path);
+    return rc;
+}
+
 int cdm_output_close(cdm_output *o, cdm_err *err)
 {
     if (!o)
         return 0;
-    int rc = flush(o, 1, err);
-    for (size_t i = 0; i < o->n_series; i++) {
-        H5Dclose(o->series[i].dset);
+    int rc = finish_data(o, err);
+    for (size_t i = 0; i < o->n_series; i++)
         free(o->series[i].buf);
-    }
-    for (size_t i = 0; i < o->n_snaps; i++)
-        H5Dclose(o->snaps[i].dset);
-    if (H5Fclose(o->file) < 0 && !rc)
+    if (o->file >= 0 && H5Fclose(o->file) < 0 && !rc)
         rc = cdm_errf(err, CARDEM_EIO, "%s: closing failed", o->path);
     free(o->series);
     free(o->snaps);

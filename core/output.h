@@ -53,6 +53,16 @@ int cdm_output_snapshot(cdm_output *o, const char *path, const char *unit, size_
 /** Append one row (n_cells values) to snapshot id. */
 int cdm_output_snapshot_push(cdm_output *o, size_t id, const double *row);
 
+/** Enter HDF5's single-writer mode (SWMR) once the layout is complete:
+ *  from here on only data and extents change, and HDF5 orders its writes
+ *  so that the file on disk is whole at every moment (a run killed at any
+ *  point leaves a file that opens with h5py.File(path, "r", swmr=True),
+ *  or after `h5clear -s path`, and reads whole up to its last flush). */
+int cdm_output_swmr_begin(cdm_output *o, cdm_err *err);
+/** Leave it at the end of the run (every sample written; the file closed
+ *  and opened again as usual, so that attributes can be added). */
+int cdm_output_swmr_end(cdm_output *o, cdm_err *err);
+
 /** Write the buffered samples that fill whole chunks and flush the file. */
 int cdm_output_flush(cdm_output *o, cdm_err *err);
 /** Write every buffered sample, flush and close; returns the first error seen. */

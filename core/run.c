@@ -154,6 +154,12 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
             return cdm_errf(err, rc, "%s: cannot set up the output file", sim->output_path);
         if ((rc = sample(sim, (double)sim->step * dt)))
             return cdm_errf(err, rc, "%s: %s while writing output", sim->output_path, cdm_strerror(rc));
+        /* /analysis exists from the start (written in place at each flush),
+         * so the layout is complete: the run writes in single-writer mode */
+        if ((rc = cdm_output_analysis(sim)))
+            return cdm_errf(err, rc, "%s: %s while writing the analysis results", sim->output_path, cdm_strerror(rc));
+        if ((rc = cdm_output_swmr_begin(sim->out, err)))
+            return rc;
     }
     long flush_every = cdm_steps_of(p->output.flush_every_ms > 0 ? p->output.flush_every_ms : 100, dt);
     if (flush_every < 1)
@@ -223,6 +229,14 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
                 progress(sim, t0, 0);
                 last = now;
             }
+        }
+    }
+    if (sim->out) {
+        cdm_err serr = {0};
+        int src = cdm_output_swmr_end(sim->out, &serr);
+        if (src && !rc) {
+            *err = serr;
+            rc = src;
         }
     }
     /* The run's last state goes to --checkpoint too, at the end or when a
