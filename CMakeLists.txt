@@ -49,6 +49,8 @@ add_subdirectory(modules)
 add_subdirectory(tools)
 # The module SDK: pkg-config file and CMake package (cmake/cardemInstall.cmake).
 include(${PROJECT_SOURCE_DIR}/cmake/cardemInstall.cmake)
+# The analysis package (python/cardem), in the build tree and installed.
+add_subdirectory(python)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -13,7 +13,7 @@
 # at 0. The options go to every `cardem run` (e.g. --threads 2,
 # --set stimuli.1.t_ms=130; the same ones every time, or the restore may
 # refuse the checkpoint). Join the segments with
-#   scripts/join_segments.py STEM_seg*.h5 -o STEM.h5
+#   python3 -m cardem.join STEM_seg*.h5 -o STEM.h5
 # cardem: $CARDEM, else build/bin/cardem of this source tree.
 set -euo pipefail
 if [ $# -lt 4 ]; then
@@ -49,4 +49,4 @@ while :; do
     "$CARDEM" run "$PIPE" --quiet "$@" --set "time.duration_ms=$next" "${R[@]}" --checkpoint "$CK" "${EVERY[@]}" \
         --output "$out" || exit $?
 done
-echo "run_segments.sh: $(date +%T) at $END ms; join: scripts/join_segments.py ${STEM}_seg*.h5 -o $STEM.h5" >&2
+echo "run_segments.sh: $(date +%T) at $END ms; join: python3 -m cardem.join ${STEM}_seg*.h5 -o $STEM.h5" >&2

@@ -6,8 +6,9 @@ endif()
 
 # ctest runs two tests at once on two cores: OpenMP threads that spin while
 # waiting would steal the core the other test needs (measured: 13.4 s
-# instead of 1.8 s), so tests wait passively.
-set(CARDEM_TEST_ENV "OMP_WAIT_POLICY=passive")
+# instead of 1.8 s), so tests wait passively. The analysis package is the
+# build tree's (build/python/cardem), imported without writing bytecode.
+set(CARDEM_TEST_ENV "OMP_WAIT_POLICY=passive;PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
 
 # cardem_add_check_test(NAME SOURCES... [LIBS ...]): one Check executable.
 function(cardem_add_check_test name)
@@ -24,7 +25,8 @@ function(cardem_add_check_test name)
   endif()
 endfunction()
 
-foreach(dir modules core ionic fibroblast myofilament sac single_cell coupling tissue dem analysis scripts conformance cli tools sdk)
+foreach(dir modules core ionic fibroblast myofilament sac single_cell coupling tissue dem analysis python studies conformance
+            cli tools sdk)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -6,7 +6,7 @@
 # G_ff_nS per pair. S1 to the myocytes of the top 8 rows (population and
 # region: a 2 nA pulse is meant for 100 pF cells, not 6.3 pF fibroblasts): a
 # plane wave along the fibres.
-# scripts/fibroblast_study.py tissue sweeps 0-40 % along and across.
+# studies/fibroblast_study.py tissue sweeps 0-40 % along and across.
 description: tissue E_small with 20 % MacCannell 2007 fibroblasts (plane wave along)
 tissue: {layout: fibres, cells_x: 300, cells_y: 100, seed: 1}
 time: {duration_ms: 100, dt_ms: 0.02}

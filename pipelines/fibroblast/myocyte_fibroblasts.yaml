@@ -4,7 +4,7 @@
 # each fibroblast to the myocyte with G_mf_nS (the two fibroblasts are not
 # joined). The myocyte starts from its 1 Hz paced state and is paced at 1 Hz
 # (2 nA, 2 ms); the fibroblasts start at rest (V0 -49.6 mV). More or fewer
-# fibroblasts: change count and edges (scripts/fibroblast_study.py sweeps
+# fibroblasts: change count and edges (studies/fibroblast_study.py sweeps
 # n = 0..4 and G_mf). The state file is made by scripts/make-initial-states.sh.
 description: one colman2013 myocyte coupled to two MacCannell 2007 fibroblasts, paced at 1 Hz
 tissue: {layout: cells, count: 3, edges: [[0, 1], [0, 2]]}

@@ -2,7 +2,7 @@
 # One beat at 1 Hz (2 nA, 2 ms at t = 0) after the 100 paced beats of
 # pipelines/pace/colman2013_control.yaml (no mechanics, no SAC); make the state
 # file with scripts/make-initial-states.sh. Every step is recorded.
-# Table and figure: scripts/single_cell_table.py -> docs/results/single_cell.md.
+# Table and figure: studies/single_cell_table.py -> docs/results/single_cell.md.
 description: single cell E, electrical only, control (colman2013 RA)
 tissue: {layout: cells, count: 1}
 time: {duration_ms: 1000, dt_ms: 0.02}

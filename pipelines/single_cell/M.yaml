@@ -3,7 +3,7 @@
 # pipelines/pace/colman2013_control_sac.yaml (stretched to SL 2.2 um by a constant
 # external force, then paced); every stage starts from that state file
 # (make it with scripts/make-initial-states.sh). Every step is recorded.
-# Table and figure: scripts/single_cell_table.py -> docs/results/single_cell.md.
+# Table and figure: studies/single_cell_table.py -> docs/results/single_cell.md.
 description: single cell M, electro-mechanical, control (colman2013 RA + SAC + rice2008 human atrial)
 tissue: {layout: cells, count: 1}
 time: {duration_ms: 1000, dt_ms: 0.02}

@@ -3,7 +3,7 @@
 # pipelines/pace/colman2013_af3_sac.yaml (stretched to SL 2.2 um by a constant
 # external force, then paced); every stage starts from that state file
 # (make it with scripts/make-initial-states.sh). Every step is recorded.
-# Table and figure: scripts/single_cell_table.py -> docs/results/single_cell.md.
+# Table and figure: studies/single_cell_table.py -> docs/results/single_cell.md.
 description: single cell MR, electro-mechanical with AF remodelling (colman2013 AF3 + SAC + rice2008 human atrial)
 tissue: {layout: cells, count: 1}
 time: {duration_ms: 1000, dt_ms: 0.02}

@@ -8,7 +8,7 @@
 # it) at 112 ms, searched at full size with the calibrated cell (issue 17): one
 # clockwise rotor about a core near (6.6, 20) mm for the whole run (the
 # reconstruction's 113 ms did the same for 4 s; docs/results/tissue_s2.md). The band at rows 100-199 (S2 130 ms, found by
-# scripts/s2_search.py on the half-size analogue) re-enters too, but its core
+# python3 -m cardem.s2_search on the half-size analogue) re-enters too, but its core
 # starts 8 mm from the bottom border, drifts into it and ends at 1559 ms.
 description: tissue ER, electrical only, AF remodelling set AF3
 tissue: {layout: fibres, cells_x: 1200, cells_y: 400, seed: 1}

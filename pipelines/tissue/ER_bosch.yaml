@@ -5,7 +5,7 @@
 # from the single cell paced 100 beats at 1 Hz (scripts/make-initial-states.sh).
 # S1 at t = 1 ms to the top 15 rows (2 nA, 2 ms); S2 to the left half of the lower-middle band
 # (fibres 0-599, rows 100-199: tissue below it lets the broken front curl under
-# it); its time is found by scripts/s2_search.py.
+# it); its time is found by python3 -m cardem.s2_search.
 description: tissue ER_bosch, electrical only, AF remodelling after Bosch et al. 1999
 tissue: {layout: fibres, cells_x: 1200, cells_y: 400, seed: 1}
 time: {duration_ms: 4000, dt_ms: 0.02}

@@ -10,7 +10,7 @@
 # from the single cell paced 100 beats at 1 Hz (scripts/make-initial-states.sh).
 # S1 at t = 1 ms to the top 10 rows (2 nA, 2 ms); S2 to the left half of the lower-middle band
 # (fibres 0-299, rows 50-99: tissue below it lets the broken front curl under
-# it); its time is found by scripts/s2_search.py.
+# it); its time is found by python3 -m cardem.s2_search.
 description: tissue ER, half-size analogue (600 x 200 cells, D = 150 nS), for spiral tests
 tissue: {layout: fibres, cells_x: 600, cells_y: 200, seed: 1}
 time: {duration_ms: 1000, dt_ms: 0.02}

@@ -5,7 +5,7 @@
 # the DEM as mechanics. The layout is the paced diastolic state (SL_ref_um 2.2:
 # force-free at t = 0); `strain` = SL / 1.9 - 1 as in the single cell, so the SAC
 # sees the cell's stretch as in pipelines/single_cell/M.yaml. S1 and S2 as in
-# E/ER (S2 time: scripts/s2_search.py). Mechanics: the implicit DEM step of
+# E/ER (S2 time: python3 -m cardem.s2_search). Mechanics: the implicit DEM step of
 # 1 ms (generalized-alpha, rho_inf 0.5; docs/models/dem.md, "The implicit
 # step"), chosen on the error front of docs/performance.md ("Implicit
 # mechanics"): on the 300 x 100 tissue (this tissue at a quarter of its size)

@@ -1,5 +1,5 @@
 # Reduced tissue for measuring the DEM's shortcuts (multi-rate, mass scaling;
-# scripts/dem_shortcut_study.py, docs/performance.md): case M (colman2013
+# studies/dem_shortcut_study.py, docs/performance.md): case M (colman2013
 # control + SAC + rice2008 human atrial + dem) on a strip of 8 fibres of the
 # full height (400 cells, 4 cm), so the mechanics has the full tissue's
 # length along the fibres, where inertia matters most (an elastic wave takes

@@ -1,6 +1,6 @@
 # The apd analysis module through the command line (test_apd.py): known
 # answers on a prescribed Vm (test_vtrace), unfinished APs, restore bit for
-# bit, and a paced colman2013 cell against scripts/single_cell_table.py.
+# bit, and a paced colman2013 cell against cardem.biomarkers.probe_beat.
 # Its test ionic module lands in its own directory.
 add_library(testmod_test_vtrace MODULE test_vtrace.c)
 target_include_directories(testmod_test_vtrace PRIVATE ${PROJECT_SOURCE_DIR}/include)

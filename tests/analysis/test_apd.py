@@ -25,7 +25,7 @@ restore:    checkpoints in the upstroke before and after its steepest step,
 colman:     a colman2013 (control) cell paced 5 beats at 1 Hz by
             pipelines/single_cell/E.yaml without its initial state, then beat
             6 by E.yaml from that state: apd against the biomarkers of
-            scripts/single_cell_table.py on the same trace (V_min = V_rest
+            cardem.biomarkers.probe_beat (studies/single_cell_table.py) on the same trace (V_min = V_rest
             and V_peak = V_max exactly; dV/dt max within 1 %; APD90 from
             dV/dt max within dt), and against a reimplementation of its rules
             in numpy on the every-step trace (1e-9).
@@ -252,8 +252,7 @@ elif case == "restore":
           f" {len(ref)} states bit-identical on 1 and 2 threads")
 
 elif case == "colman":
-    sys.path.insert(0, os.path.join(src, "scripts"))
-    import single_cell_table  # the rules of docs/results/single_cell.md
+    from cardem.biomarkers import probe_beat  # the rules of docs/results/single_cell.md
 
     e_yaml = os.path.join(src, "pipelines", "single_cell", "E.yaml")
     state = os.path.join(work, "state.h5")
@@ -274,7 +273,7 @@ elif case == "colman":
             "--set", f"stages.analysis={{module: apd, apd_from: {mode}}}")
         res[mode] = {k: v[0] for k, v in analysis(out, "apd").items()}
     a, d = res["threshold"], res["dvdt_max"]
-    tab = single_cell_table.biomarkers(out)
+    tab = probe_beat(out)
     # the same rules in numpy on the trace the module saw (every step)
     with h5py.File(out, "r") as f:
         t, V = f["probes/cell/time_ms"][()], f["probes/cell/Vm"][()]

@@ -224,7 +224,7 @@ elif case == "plane_wave":
         with h5py.File(out, "r") as f:
             cnt = f["/analysis/activation/count"][:]
         assert np.all(cnt == 1), f"{d}: activation counts {np.unique(cnt)}"
-        cv = subprocess.run([os.path.join(src, "scripts", "cv.py"), out, "--direction", d, "--json"],
+        cv = subprocess.run(["/usr/bin/python3", "-m", "cardem.cv", out, "--direction", d, "--json"],
                             capture_output=True, text=True)
         assert cv.returncode == 0, cv.stderr
         import json

@@ -26,6 +26,7 @@ stim_region: a stimulus with a population and a region reaches exactly the
   population's cells inside the region; an empty intersection is refused.
 """
 import os
+import runpy
 import re
 import sys
 
@@ -35,8 +36,7 @@ from coupling_util import run_pipeline
 
 case, cardem, modpath, work, src = sys.argv[1:6]
 os.makedirs(work, exist_ok=True)
-sys.path.insert(0, os.path.join(src, "scripts"))
-from fibroblast_iv import transcription  # noqa: E402  the paper's equations
+transcription = runpy.run_path(os.path.join(src, "studies", "fibroblast_iv.py"))["transcription"]  # the paper's equations
 
 
 def run(text, *extra, expect=0, name=None):

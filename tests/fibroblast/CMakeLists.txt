@@ -1,11 +1,11 @@
 # fibroblast_maccannell2007 against the published equations and the paper's
-# resting potential (scripts/fibroblast_iv.py --check, about 7 s), and the
+# resting potential (studies/fibroblast_iv.py --check, about 7 s), and the
 # negative control: with the pump off the rest check must fail.
 add_test(NAME fibroblast_iv
-         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/fibroblast_iv.py --check
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/studies/fibroblast_iv.py --check
                  --cardem $<TARGET_FILE:cardem> --outdir ${CMAKE_CURRENT_BINARY_DIR}/work_iv)
 add_test(NAME fibroblast_iv_negative
-         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/fibroblast_iv.py --check
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/studies/fibroblast_iv.py --check
                  --cardem $<TARGET_FILE:cardem> --outdir ${CMAKE_CURRENT_BINARY_DIR}/work_neg
                  --set stages.ionic.I_NaK_max=0)
 set_tests_properties(fibroblast_iv fibroblast_iv_negative PROPERTIES TIMEOUT 300 ENVIRONMENT "${CARDEM_TEST_ENV}")
@@ -16,9 +16,9 @@ set_tests_properties(fibroblast_iv_negative PROPERTIES
 # One colman2013 myocyte with one and two fibroblasts (G_mf 3 nS, 10 beats at
 # 1 Hz): the rest depolarises by an amount inside the dynamic-clamp range for
 # a 6.3 pF virtual fibroblast (+0.2 to +2.8 mV, PMC3258652 Table 1), more
-# with two (scripts/fibroblast_study.py check, about 5 s).
+# with two (studies/fibroblast_study.py check, about 5 s).
 add_test(NAME fibroblast_single_rest
-         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/fibroblast_study.py check
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/studies/fibroblast_study.py check
                  --cardem $<TARGET_FILE:cardem> --workdir ${CMAKE_CURRENT_BINARY_DIR}/work_single)
 set_tests_properties(fibroblast_single_rest PROPERTIES TIMEOUT 300 ENVIRONMENT "${CARDEM_TEST_ENV}"
                      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

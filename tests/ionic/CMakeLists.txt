@@ -26,7 +26,7 @@ target_include_directories(crn1998_pace PRIVATE ${CRN1998_SOURCE_DIR})
 target_link_libraries(crn1998_pace PRIVATE GSL::gsl m ${CRN1998_SIMD_LIBS})
 
 # Not a test: error and cost of the time-stepping schemes against the GSL
-# reference, for scripts/scheme_study.py (docs/performance.md).
+# reference, for studies/scheme_study.py (docs/performance.md).
 add_executable(crn_scheme_study crn_scheme_study.c crn_reference.c
   ${CRN1998_SOURCE_DIR}/crn1998_model.c ${CRN1998_SOURCE_DIR}/crn1998_simd.c)
 target_include_directories(crn_scheme_study PRIVATE ${CRN1998_SOURCE_DIR})

@@ -1,7 +1,7 @@
 /*
  * crn_scheme_study — error and cost of the CRN-family time-stepping
  * schemes against the GSL reference (issue 3 item 6). A tool, not a test:
- * scripts/scheme_study.py runs it and writes the table and figure of
+ * studies/scheme_study.py runs it and writes the table and figure of
  * docs/performance.md; tests/ionic/test_crn_schemes.c asserts the default.
  *
  *   crn_scheme_study --model crn|colman|colman_af3 [--beats N] [--tol EPS]

@@ -4,7 +4,7 @@
  * rl2 for
  * courtemanche1998 against the GSL reference (the per-scheme dt refusal
  * is in test_colman2013.c). Numbers: docs/performance.md, "Schemes and speed
- * against error" (scripts/scheme_study.py, the same protocol and code,
+ * against error" (studies/scheme_study.py, the same protocol and code,
  * crn_reference.c).
  */
 #include "colman_config.h"
@@ -23,7 +23,7 @@
 #define DEFAULT_DT_MS 0.02
 
 /* Largest |error| allowed, about twice the error measured with
- * scripts/scheme_study.py (Debian 12, gcc 12, -O3), rounded up. */
+ * studies/scheme_study.py (Debian 12, gcc 12, -O3), rounded up. */
 typedef struct {
     const char *model;
     double APD90_ms, V_max_mV, dVdt_max, Cai_peak_pct;

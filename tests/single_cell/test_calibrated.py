@@ -16,17 +16,18 @@ Real cardem runs, about 2 min on one core. Usage: test_calibrated.py ROOT
 """
 import math
 import os
+import runpy
 import sys
 import tempfile
+from types import SimpleNamespace
 
 import h5py
 import numpy as np
 
 ROOT = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.abspath(__file__))))
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
-import calibrate_colman2013 as cal  # noqa: E402
-from single_cell_table import biomarkers  # noqa: E402
+from cardem.biomarkers import probe_beat as biomarkers  # noqa: E402
+cal = SimpleNamespace(**runpy.run_path(os.path.join(ROOT, "studies", "calibrate_colman2013.py")))
 
 # (case, biomarker, low, high): see docs/models/calibration.md, "Result".
 BOUNDS = [

@@ -1,4 +1,4 @@
-# Four-case comparison, small size (scripts/four_cases.py --size small;
+# Four-case comparison, small size (studies/four_cases.py --size small;
 # docs/results/tissue.md): case ER, electrical only, AF remodelling set AF3.
 # A quarter-scale analogue of pipelines/tissue/ER.yaml: 300 x 100 cells of the
 # study's fibre layout (100 x 16 um cells, seeded random offset per fibre,
@@ -9,7 +9,7 @@
 # full tissue, so an S2 time found here carries over. Same D for all four cases.
 # S1 at t = 1 ms to the top 4 rows (2 nA, 2 ms); S2 to the left half of the
 # lower-middle band (fibres 0-149, rows 25-49), at the time found with
-# scripts/s2_search.py on this pipeline (400 ms observed after S2), with the
+# python3 -m cardem.s2_search on this pipeline (400 ms observed after S2), with the
 # calibrated cell (`--t-min 100 --t-max 200 --step 10 --observe 400`, 1948 s):
 # 100, 110, 120 and 121.24 ms block; 121.88, 122.5, 125 and 130 ms sustained
 # spiral: 122.5 ms (a tested spiral time just above the edge) is used.
@@ -27,7 +27,7 @@ stages:
   coupling: {module: gap_junction, D_nS: 55}
   ionic: {module: colman2013, params: [ionic/colman2013/calibrated.yaml, ionic/colman2013/af3.yaml], initial_state: out/states/colman2013_af3.h5}
   mechanics: {module: static_grid}
-  analysis:     # activations from S2 on (s2_search.py --classify), and from t = 0 (the S1 wave's CV)
+  analysis:     # activations from S2 on (cardem.s2_search --classify), and from t = 0 (the S1 wave's CV)
     - {module: activation, t_start_ms: 122.5}
     - {module: activation, population: all}
 stimuli:

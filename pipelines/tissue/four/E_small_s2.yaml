@@ -1,4 +1,4 @@
-# Four-case comparison, small size (scripts/four_cases.py --size small;
+# Four-case comparison, small size (studies/four_cases.py --size small;
 # docs/results/tissue.md): case E, electrical only, control.
 # A quarter-scale analogue of pipelines/tissue/E.yaml: 300 x 100 cells of the
 # study's fibre layout (100 x 16 um cells, seeded random offset per fibre,
@@ -9,8 +9,8 @@
 # full tissue, so an S2 time found here carries over. Same D for all four cases.
 # S1 at t = 1 ms to the top 4 rows (2 nA, 2 ms); S2 to the left half of the
 # lower-middle band (fibres 0-149, rows 25-49), at the time found with
-# scripts/s2_search.py on this pipeline (400 ms observed after S2), with the
-# calibrated cell (docs/models/calibration.md; `s2_search.py ... --t-min 180
+# python3 -m cardem.s2_search on this pipeline (400 ms observed after S2), with the
+# calibrated cell (docs/models/calibration.md; `cardem.s2_search ... --t-min 180
 # --t-max 300 --step 10 --observe 400`, stopped after 260): 180-210 ms block, 220
 # and 230 ms transient re-entry, 240-260 ms a single wave. No sustained spiral:
 # 220 ms, the earliest re-entry, is used. (Reconstruction: 150-205 block,
@@ -28,7 +28,7 @@ stages:
   coupling: {module: gap_junction, D_nS: 55}
   ionic: {module: colman2013, params: [ionic/colman2013/calibrated.yaml, ionic/colman2013/control.yaml], initial_state: out/states/colman2013_control.h5}
   mechanics: {module: static_grid}
-  analysis:     # activations from S2 on (s2_search.py --classify), and from t = 0 (the S1 wave's CV)
+  analysis:     # activations from S2 on (cardem.s2_search --classify), and from t = 0 (the S1 wave's CV)
     - {module: activation, t_start_ms: 220}
     - {module: activation, population: all}
 stimuli:

@@ -1,4 +1,4 @@
-# Four-case comparison, small size (scripts/four_cases.py --size small;
+# Four-case comparison, small size (studies/four_cases.py --size small;
 # docs/results/tissue.md): case MR, electro-mechanical, AF remodelling set AF3.
 # A quarter-scale analogue of pipelines/tissue/MR.yaml: 300 x 100 cells of the
 # study's fibre layout (100 x 16 um cells, seeded random offset per fibre,
@@ -9,10 +9,10 @@
 # full tissue, so an S2 time found here carries over. Same D for all four cases.
 # S1 at t = 1 ms to the top 4 rows (2 nA, 2 ms); S2 to the left half of the
 # lower-middle band (fibres 0-149, rows 25-49), at the time found with
-# With the calibrated cell (`s2_search.py ... --t-min 150 --t-max 200 --step 10 --observe 400 --jobs 2`,
+# With the calibrated cell (`cardem.s2_search ... --t-min 150 --t-max 200 --step 10 --observe 400 --jobs 2`,
 # 648 s): 150 and 160 ms sustained spiral; 145 ms blocked in the four-case run (6 % of the S2 cells
 # activated): 150 ms is used. Before (reconstruction):
-# scripts/s2_search.py on this pipeline (600 ms trials from t = 0): 120 ms (ER's) block,
+# python3 -m cardem.s2_search on this pipeline (600 ms trials from t = 0): 120 ms (ER's) block,
 # 145 ms sustained spiral, 155 ms single wave; the SAC lengthens the AP in this tissue (APD90 at
 # probe 1: 99 ms, ER 82 ms), which moves the window later. Earliest spiral in (120, 145] ms.
 # Probes 1-5 (Vm every step, and SL): 3 the centre cell (fibre 150, row 50);
@@ -37,7 +37,7 @@ stages:
                 mode: isotonic, release: at_start, F_afterload: 0.06293346, SL0: 1.9 um,
                 initial_state: out/states/colman2013_af3_sac.h5}
   mechanics: {module: dem, every_steps: 50, substeps: 11, mass_scale: 10000, SL_ref_um: 2.2, SL_rest_um: 1.9}
-  analysis:     # activations from S2 on (s2_search.py --classify), and from t = 0 (the S1 wave's CV)
+  analysis:     # activations from S2 on (cardem.s2_search --classify), and from t = 0 (the S1 wave's CV)
     - {module: activation, t_start_ms: 150}
     - {module: activation, population: all}
 stimuli:

@@ -1,4 +1,4 @@
-# Four-case comparison, small size (scripts/four_cases.py --size small;
+# Four-case comparison, small size (studies/four_cases.py --size small;
 # docs/results/tissue.md): case M, electro-mechanical, control.
 # A quarter-scale analogue of pipelines/tissue/M.yaml: 300 x 100 cells of the
 # study's fibre layout (100 x 16 um cells, seeded random offset per fibre,
@@ -10,7 +10,7 @@
 # S1 at t = 1 ms to the top 4 rows (2 nA, 2 ms); S2 to the left half of the
 # lower-middle band (fibres 0-149, rows 25-49), at the time found with
 # With the calibrated cell S2 is E's again (220 ms), not re-searched. Before (reconstruction):
-# scripts/s2_search.py on this pipeline (600 ms trials from t = 0): 210 (E's), 280, 287 ms block;
+# python3 -m cardem.s2_search on this pipeline (600 ms trials from t = 0): 210 (E's), 280, 287 ms block;
 # 294, 300, 325, 340 ms single wave: no re-entry found, any window is narrower than 7 ms (the SAC
 # lengthens the AP here: APD90 at probe 1 276 ms, E 186 ms). 210 ms kept (docs/results/tissue.md).
 # Probes 1-5 (Vm every step, and SL): 3 the centre cell (fibre 150, row 50);
@@ -35,7 +35,7 @@ stages:
                 mode: isotonic, release: at_start, F_afterload: 0.06293346, SL0: 1.9 um,
                 initial_state: out/states/colman2013_control_sac.h5}
   mechanics: {module: dem, every_steps: 50, substeps: 11, mass_scale: 10000, SL_ref_um: 2.2, SL_rest_um: 1.9}
-  analysis:     # activations from S2 on (s2_search.py --classify), and from t = 0 (the S1 wave's CV)
+  analysis:     # activations from S2 on (cardem.s2_search --classify), and from t = 0 (the S1 wave's CV)
     - {module: activation, t_start_ms: 220}
     - {module: activation, population: all}
 stimuli:

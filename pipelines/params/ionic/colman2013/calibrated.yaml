@@ -1,5 +1,5 @@
 # colman2013 calibrated control: written by
-#   /usr/bin/python3 scripts/calibrate_colman2013.py fit
+#   PYTHONPATH=build/python /usr/bin/python3 studies/calibrate_colman2013.py fit
 # (Nelder-Mead on the targets of docs/models/calibration.md; do not edit by hand).
 # Put it before the remodelling file: params: [ionic/colman2013/calibrated.yaml,
 # ionic/colman2013/af3.yaml]; reconstruction.yaml holds the uncalibrated values.
