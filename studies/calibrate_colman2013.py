@@ -22,6 +22,11 @@ adds the sensitivity table (each parameter +10 %) and writes the tables
 of docs/models/calibration.md between its markers. The fit is
 deterministic: run again, it reproduces the committed values.
 
+How long: fit ~40 min, report ~5 min, checks ~10 min on 2 cores; `report
+--quick` (3 paced beats, into --outdir, default
+out/quick/calibrate_colman2013) ~30 s: its numbers are not the table's (the
+table needs the 100 paced beats), it runs the table's code on them.
+
 For the recovery test (tests/studies/test_calibrate.py) `fit` also takes
 --targets FILE.json (synthetic targets), --fit NAMES, --beats N, --cases E,
 --out DIR and --params-out FILE.
@@ -39,7 +44,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from cardem.biomarkers import probe_beat as biomarkers  # one biomarker rule for every table
-from cardem.docs import replace_between
+from cardem.docs import output_path, replace_between
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # CARDEM: another build of cardem (with CARDEM_MODULE_PATH for its modules), e.g. a copy
@@ -255,9 +260,13 @@ def read_params(path):
 def report(args):
     cal = read_params(CALIBRATED)
     out = args.out
+    if args.quick:
+        out = args.out = os.path.join(args.outdir or os.path.join(ROOT, "out", "quick", "calibrate_colman2013"), "runs")
+        args.outdir, args.beats = os.path.dirname(out), 3
+    doc = output_path(DOC, args.outdir)
     rows = []
-    base = evaluate({}, out)
-    best = evaluate(cal, out)
+    base = evaluate({}, out, beats=args.beats)
+    best = evaluate(cal, out, beats=args.beats)
     _, j0 = objective_terms({}, base, TARGETS)
     r1, j1 = objective_terms(cal, best, TARGETS)
     r0, _ = objective_terms({n: PARAM[n][1] for n in cal}, base, TARGETS)
@@ -288,10 +297,10 @@ def report(args):
     for n in cal:
         v = dict(cal)
         v[n] *= 1.1
-        bb = evaluate(v, out)
+        bb = evaluate(v, out, beats=args.beats)
         rows.append("| `%s` | " % n + " | ".join("%+.2f" % (bb[c][m] - best[c][m]) for c, m in markers) + " |")
     text = "\n".join(rows) + "\n"
-    replace_between(DOC, BEGIN, END, text)
+    replace_between(doc, BEGIN, END, text)
     print(text)
     return 0
 
@@ -479,7 +488,7 @@ def probe(args):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
     f = sub.add_parser("fit", help="fit the parameters (writes the calibrated parameter file)")
     f.add_argument("--fit", help="comma-separated parameter names (default: all of PARAMS)")
@@ -494,6 +503,10 @@ def main():
     f.add_argument("--params-out", default=CALIBRATED, help="parameter file written (default calibrated.yaml)")
     r = sub.add_parser("report", help="tables of docs/models/calibration.md at the committed set")
     r.add_argument("--out", default=os.path.join(ROOT, "out", "calibration"))
+    r.add_argument("--beats", type=int, default=100, help="paced beats before the recorded one (default 100)")
+    r.add_argument("--outdir", help="write the doc here instead of docs/models")
+    r.add_argument("--quick", action="store_true", help="3 paced beats, runs and doc in --outdir (~30 s; "
+                   "the numbers are not the table's, the code path is)")
     c = sub.add_parser("checks", help="the checks not fitted to (C1-C8), reconstruction and calibrated")
     c.add_argument("--out", default=os.path.join(ROOT, "out", "calibration"))
     pr = sub.add_parser("probe", help="E, M0, M biomarkers at given parameter points (no fit)")

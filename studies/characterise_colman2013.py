@@ -20,8 +20,10 @@ biomarkers are those of that 101st beat:
 
 Writes the Markdown tables (one per mode) between the marker comments in
 docs/models/colman2013.md and docs/models/colman2013_af.png.
-Usage (from the repository root, after the build):
-    PYTHONPATH=build/python /usr/bin/python3 studies/characterise_colman2013.py [--beats N]
+Usage (from the repository root, after the build; full: 12 cells of 101
+beats, about 2 min on 2 cores; --quick: 3 paced beats, into --outdir
+(default out/quick/characterise_colman2013), ~15 s):
+    PYTHONPATH=build/python /usr/bin/python3 studies/characterise_colman2013.py [--beats N] [--quick] [--outdir DIR]
 """
 import argparse
 import os
@@ -33,7 +35,7 @@ import h5py
 import numpy as np
 
 from cardem.biomarkers import beats, probe_beat
-from cardem.docs import replace_between
+from cardem.docs import output_path, replace_between
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CARDEM = os.path.join(ROOT, "build", "bin", "cardem")
@@ -69,6 +71,8 @@ def simulate(mode, key, beats):
     run([PACE, *params, "--set", "stages.ionic.initial_state=%s" % state,
          "--set", "stimuli.0.count=1", "--set", "time.duration_ms=1000",
          "--set", "probes.0.every_ms=%g" % DT_MS,
+         # the pace pipeline's final_state is the tissue's paced state (out/states/): not this beat's
+         "--set", "output.final_state=~",
          "--set", "output.file=%s" % os.path.join(OUT, "%s_beat.h5" % key)])
     return key
 
@@ -127,7 +131,7 @@ def table(res, mode, beats):
             "\n".join(checks) + "\n")
 
 
-def plot(res, beats):
+def plot(res, beats, png):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -145,23 +149,32 @@ def plot(res, beats):
                   title="Ca2+ transients (Nai/Ki %s)" % mode)
         ax[0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(PNG, dpi=110)
+    fig.savefig(png, dpi=110)
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    global OUT
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--beats", type=int, default=100, help="paced beats before the measured one")
+    ap.add_argument("--quick", action="store_true", help="3 paced beats, into --outdir (~15 s)")
+    ap.add_argument("--outdir", help="write the doc and figure here instead of docs/models (and the runs under it)")
     a = ap.parse_args()
+    if a.quick:
+        a.outdir = a.outdir or os.path.join(ROOT, "out", "quick", "characterise_colman2013")
+        a.beats = 3
+    if a.outdir:
+        OUT = os.path.join(a.outdir, "runs")
+    doc, png = output_path(DOC, a.outdir), output_path(PNG, a.outdir)
     os.makedirs(OUT, exist_ok=True)
     jobs = [(mode, key) for mode, _ in MODES for _, key in SETS]
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as ex:
         list(ex.map(lambda j: simulate(j[0], j[1], a.beats), jobs))
     res = {(mode, key): biomarkers("%s_%s" % (mode, key)) for mode, key in jobs}
     text = "\n".join(table(res, mode, a.beats) for mode, _ in MODES)
-    replace_between(DOC, BEGIN, END, text)
-    plot(res, a.beats)
+    replace_between(doc, BEGIN, END, text)
+    plot(res, a.beats, png)
     print(text)
-    print("wrote %s and %s" % (os.path.relpath(DOC, ROOT), os.path.relpath(PNG, ROOT)))
+    print("wrote %s and %s" % (doc, png))
 
 
 if __name__ == "__main__":

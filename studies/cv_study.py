@@ -13,6 +13,9 @@ and measures CV with python3 -m cardem.cv (least-squares fit over the interior, 
 the paper's two-line timing). dt above the coupling bound C_m/(D k_max) =
 0.0278 ms runs with `stability: warn` (the bound is sufficient, not
 necessary). Errors are relative to the finest dt. Writes a Markdown table.
+Full (the defaults): 30 runs, about 15 min on 2 cores. --quick: case E at
+dt 0.01 and 0.02 ms on a strip a third the size, into --out (default
+out/quick/cv_study/tissue_cv.md), ~10 s.
 """
 import argparse
 import os
@@ -29,21 +32,27 @@ from cardem._cli import json_clean
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CARDEM = os.path.join(ROOT, "build", "bin", "cardem")
 
-GEOMETRY = {
-    "along": ["--set", "tissue.cells_x=60", "--set", "tissue.cells_y=100",
-              "--set", "stimuli.0.region.y_cells=[92,100]", "--set", "time.duration_ms=40"],
-    "across": ["--set", "tissue.cells_x=300", "--set", "tissue.cells_y=20",
-               "--set", "stimuli.0.region=~", "--set", "stimuli.0.region.x_cells=[0,8]",
-               "--set", "time.duration_ms=100"],
-}
+def geometry(along, along_ms, across, across_ms):
+    """The --set lists of the two runs: along (cells_x, cells_y), S1 to the
+    top 8 rows; across (cells_x, cells_y), S1 to the left 8 fibres."""
+    return {"along": ["--set", f"tissue.cells_x={along[0]}", "--set", f"tissue.cells_y={along[1]}",
+                      "--set", f"stimuli.0.region.y_cells=[{along[1] - 8},{along[1]}]",
+                      "--set", f"time.duration_ms={along_ms:g}"],
+            "across": ["--set", f"tissue.cells_x={across[0]}", "--set", f"tissue.cells_y={across[1]}",
+                       "--set", "stimuli.0.region=~", "--set", "stimuli.0.region.x_cells=[0,8]",
+                       "--set", f"time.duration_ms={across_ms:g}"]}
 
 
-def run_case(case, direction, dt, threads, work, sets=()):
+GEOMETRY = geometry((60, 100), 40, (300, 20), 100)
+QUICK_GEOMETRY = geometry((20, 40), 20, (100, 12), 40)   # --quick: a strip a third the size, E only, two dt
+
+
+def run_case(case, direction, dt, threads, work, sets=(), geometry=GEOMETRY):
     pipe = os.path.join(ROOT, "pipelines", "tissue", f"{case}_small.yaml")
     out = os.path.join(work, f"{case}_{direction}_{dt}.h5")
     cmd = [CARDEM, "run", pipe, "--quiet", "--output", out, "--threads", str(threads),
            "--set", f"time.dt_ms={dt}", "--set", "output.snapshot_fields=~", "--set", "output.snapshot_every_ms=~",
-           *GEOMETRY[direction]]
+           *geometry[direction]]
     uses_dem = "module: dem" in open(pipe).read()
     for kv in sets:
         if kv.startswith("stages.mechanics.") and not uses_dem:
@@ -86,7 +95,13 @@ def main():
     ap.add_argument("--keep", default=None, help="keep the runs in this directory")
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                     help="pass to every run (stages.mechanics.* only to the dem cases M, MR)")
+    ap.add_argument("--quick", action="store_true", help="E, two dt, a small strip (~10 s)")
     a = ap.parse_args()
+    geometry = GEOMETRY
+    if a.quick:
+        a.cases, a.dts, a.threads, geometry = "E", "0.01,0.02", 1, QUICK_GEOMETRY
+        a.out = a.out or os.path.join(ROOT, "out", "quick", "cv_study", "tissue_cv.md")
+        os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     cases = a.cases.split(",")
     dts = sorted(float(x) for x in a.dts.split(","))
     work = a.keep or tempfile.mkdtemp(prefix="cv_study_")
@@ -95,7 +110,7 @@ def main():
     for case in cases:
         for dt in dts:
             for d in ("along", "across"):
-                res, wall = run_case(case, d, dt, a.threads, work, a.set)
+                res, wall = run_case(case, d, dt, a.threads, work, a.set, geometry)
                 rows[(case, dt, d)] = (res, wall)
                 if "failed" in res:
                     print(f"{case:9s} dt {dt:<6g} {d:6s}: {res['failed']}", file=sys.stderr)
@@ -123,7 +138,8 @@ def main():
     print(text)
     if a.out:
         with open(a.out, "w") as f:
-            f.write(f"<!-- made by studies/cv_study.py --cases {a.cases} --dts {a.dts} -->\n" + text)
+            f.write(f"<!-- made by studies/cv_study.py --cases {a.cases} --dts {a.dts}"
+                    f"{' --quick' if a.quick else ''} -->\n" + text)
     if not a.keep:
         shutil.rmtree(work)
 

@@ -21,6 +21,9 @@ its stiff modes, which nothing damps). From the 1 ms snapshots:
   dev        the largest difference of the top row's shortening from the
              dashpot run's, over the dashpot run's largest shortening (up to
              a blow-up).
+Full (150 ms, five models): about 10 min on 2 cores. --quick: 25 ms of
+each model (the ringing needs 74 ms, so ring_um is nan), the runs and the
+CSV in --outdir (default out/quick/dem_damping_study), about 25 s.
 """
 import argparse
 import math
@@ -48,7 +51,7 @@ def sets(kv):
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--pipeline", default="pipelines/tissue/M_strip.yaml")
     ap.add_argument("--duration-ms", type=float, default=150.0)
     ap.add_argument("--every", type=int, default=10)
@@ -56,14 +59,21 @@ def main():
     ap.add_argument("--cardem", default=os.path.join(ROOT, "build", "bin", "cardem"))
     ap.add_argument("--reuse", action="store_true")
     ap.add_argument("--csv", default="")
+    ap.add_argument("--outdir", default=os.path.join(ROOT, "out", "damping"), help="where the runs go")
+    ap.add_argument("--quick", action="store_true", help="25 ms per model, CSV in --outdir (~25 s)")
     a = ap.parse_args()
+    if a.quick:
+        if a.outdir == ap.get_default("outdir"):
+            a.outdir = os.path.join(ROOT, "out", "quick", "dem_damping_study")
+        a.duration_ms, a.csv = 25.0, a.csv or os.path.join(a.outdir, "dem_damping_strip.csv")
+    os.makedirs(a.outdir, exist_ok=True)
     rows = []
     top = {}
     blew = {}
     for name, kv, *frac in VARIANTS:
         frac = frac[0] if frac else 0.97
         tag = name.replace(" ", "_").replace("/", "_").replace(".", "")
-        out = os.path.join(ROOT, "out", "damping", tag + ".h5")
+        out = os.path.join(a.outdir, tag + ".h5")
         base = [a.pipeline] + sets(kv) + sets([f"every_steps={a.every}"])
         r = subprocess.run([a.cardem, "check"] + base + ["--verbose"] + sets(["stability=warn"]),
                            capture_output=True, text=True, cwd=ROOT)
@@ -93,8 +103,10 @@ def main():
         s = -(y[:, -nx:].mean(axis=1) - y[0, -nx:].mean())  # top row shortening (um)
         top[name] = (t, s)
         w = int(round(37.0 / (t[1] - t[0]))) | 1
-        smooth = savgol_filter(s, w, 3)  # cubic over one period of the slowest mode
-        ring = np.abs(s - smooth)[w // 2:-(w // 2)].max() if len(s) > 2 * w else float("nan")
+        ring = float("nan")  # a run shorter than two periods (--quick) has no ringing measure
+        if len(s) > 2 * w:
+            smooth = savgol_filter(s, w, 3)  # cubic over one period of the slowest mode
+            ring = np.abs(s - smooth)[w // 2:-(w // 2)].max()
         k = int(np.argmax(s))
         rows.append(dict(model=name, crit_us=crit * 1e3, substeps=sub, wall_s=wall, top_um=s[k], t_top_ms=t[k],
                          fibre=fs.mean(axis=1).min(), ring_um=ring, blew_up_ms=blew.get(name, float("nan"))))

@@ -51,7 +51,9 @@ How long it runs (measured 2026-12-23, one thread per run): on M_strip
 (300 ms) the explicit reference 221 s and each implicit setting 10-20 s;
 on bench/pipelines/dem_300x100.yaml (500 ms) each implicit setting 2-7 min,
 its explicit reference about 35 min on 2 threads (make it apart with
-scripts/run_segments.sh and pass it with --reference).
+scripts/run_segments.sh and pass it with --reference). --quick: M_strip
+for 20 ms with the reference and the settings 10:1 and i10, the runs and
+the table in out/quick/dem_shortcut_study (--keep), about 30 s.
 """
 import argparse
 import concurrent.futures
@@ -254,7 +256,13 @@ def main():
                     help="which settings the figure shows (default: the real mass and three mass scalings)")
     ap.add_argument("--compare-every-ms", type=float, default=0.0,
                     help="compare at snapshots on multiples of this (default: the longest mechanics step)")
+    ap.add_argument("--quick", action="store_true", help="20 ms, settings 10:1 and i10, in --keep (~30 s)")
     a = ap.parse_args()
+    if a.quick:
+        if a.keep == ap.get_default("keep"):
+            a.keep = os.path.join(ROOT, "out", "quick", "dem_shortcut_study")
+        a.duration_ms, a.settings = 20.0, "1:1,10:1,i10"
+        a.out = a.out or os.path.join(a.keep, "dem_shortcut.md")
     settings = []  # (scheme, mass_scale, every_steps, rho_inf, (KEY=VALUE, ...))
     for item in a.settings.split(","):
         head, *extra = item.split("/")

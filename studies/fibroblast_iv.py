@@ -29,6 +29,10 @@ by more than 1e-9 pA/pF, (b) the two resting potentials differ by more than
 (d) I_K1 does not reverse within 0.05 mV of E_K. --set passes overrides to
 every run (e.g. --set stages.ionic.I_NaK_max=0 makes (c) fail: the negative
 control of the test).
+
+It runs in about 7 s (full and --quick alike: --quick writes the table
+and the figure into --outdir, default out/quick/fibroblast_iv, instead of
+where --table and --png say).
 """
 import argparse
 import os
@@ -114,14 +118,21 @@ class Runner:
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cardem", default="build/bin/cardem")
     ap.add_argument("--outdir", default="out/fib/iv")
     ap.add_argument("--png", default=None)
     ap.add_argument("--table", default=None)
     ap.add_argument("--check", action="store_true")
     ap.add_argument("--set", action="append", default=[], dest="sets")
+    ap.add_argument("--quick", action="store_true", help="table and figure into --outdir (~7 s)")
     a = ap.parse_args()
+    if a.quick:
+        if a.outdir == ap.get_default("outdir"):
+            a.outdir = "out/quick/fibroblast_iv"
+        os.makedirs(a.outdir, exist_ok=True)
+        a.table = os.path.join(a.outdir, "fibroblast_iv_table.md")
+        a.png = os.path.join(a.outdir, "fibroblast_maccannell2007_iv.png")
     R = Runner(a.cardem, a.outdir, a.sets)
     for st in a.sets:  # parameter overrides reach the transcription too
         key, _, val = st.partition("=")

@@ -24,7 +24,10 @@ tissue: pipelines/tissue/E_small.yaml (300 x 100 fibres, colman2013 control)
   myocytes not activated by the end of the run.
 
 Results (JSON) go to out/fib/study/, the report to docs/results/. Runs use
-`nice -n 10` and one thread by default (the machine is shared).
+`nice -n 10` and one thread by default (the machine is shared). `all`
+takes about 40 min on one core. --quick (with `all`): 6 beats, the tissue
+30 x 40 cells along and 60 x 12 across for 30 and 60 ms, the runs and the
+report in --outdir (default out/quick/fibroblast_study), about 1 min.
 """
 import argparse
 import json
@@ -153,10 +156,15 @@ def single(a):
         json.dump(dict(beats=a.beats, rows=rows), f, indent=1)
 
 
+GEOM = {"along": ("cells_x: 300, cells_y: 100", "{y_cells: [92, 100]}"),
+        "across": ("cells_x: 300, cells_y: 20", "{x_cells: [0, 8]}")}
+QUICK_GEOM = {"along": ("cells_x: 30, cells_y: 40", "{y_cells: [32, 40]}"),
+              "across": ("cells_x: 60, cells_y: 12", "{x_cells: [0, 8]}")}
+
+
 def tissue_pipeline(d, direction, G, duration, out):
     """pipelines/tissue/E_small.yaml with a share d of fibroblasts."""
-    geom = ("cells_x: 300, cells_y: 100", "{y_cells: [92, 100]}") if direction == "along" else \
-        ("cells_x: 300, cells_y: 20", "{x_cells: [0, 8]}")
+    geom = GEOM[direction]
     myo = f"{{module: colman2013, params: [ionic/colman2013/control.yaml], initial_state: {STATE}"
     if d > 0:
         pops = f"populations:\n  fib: {{random: {{fraction: {d}, seed: {SEED}}}}}\n  myo: {{all_except: [fib]}}\n"
@@ -457,8 +465,8 @@ blocks a wide tissue across the fibres is not measured here.
 
 
 def main():
-    global WORK, CARDEM, STATE
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    global WORK, CARDEM, STATE, DOCS, GEOM
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("what", choices=["single", "tissue", "tissue_g", "report", "all", "check"])
     ap.add_argument("--workdir", default=None, help="where runs go (default out/fib/study)")
     ap.add_argument("--cardem", default=None, help="the cardem command (default build/bin/cardem)")
@@ -471,7 +479,16 @@ def main():
     ap.add_argument("--duration", type=float, default=100.0, help="ms, plane wave along (10 mm)")
     ap.add_argument("--duration-across", type=float, default=200.0, help="ms, plane wave across (4.8 mm)")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--quick", action="store_true", help="small and short runs, report in --outdir (~1 min)")
+    ap.add_argument("--outdir", help="write the report here instead of docs/results (runs under it)")
     a = ap.parse_args()
+    if a.quick:
+        a.outdir = a.outdir or os.path.join(ROOT, "out", "quick", "fibroblast_study")
+        a.beats, a.duration, a.duration_across, GEOM = 6, 30.0, 60.0, QUICK_GEOM
+    if a.outdir:
+        os.makedirs(a.outdir, exist_ok=True)
+        DOCS = a.outdir
+        WORK = os.path.join(a.outdir, "runs")
     WORK = a.workdir or WORK
     CARDEM = a.cardem or CARDEM
     STATE = a.state or STATE

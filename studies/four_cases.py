@@ -19,6 +19,11 @@ Sizes (docs/results/tissue.md says what each shows):
   half   pipelines/tissue/CASE.yaml at 600 x 200 cells, D 150 nS (as ER_half.yaml), 2000 ms.
   full   pipelines/tissue/CASE.yaml as they are (1200 x 400, D 600 nS), 4000 ms; M and MR
          with the real-mass DEM (--coarse-dem: at E's cost, without strain).
+  quick  (--quick) the small pipelines on 60 x 30 cells for 150 ms at the coarse DEM, runs
+         and doc in out/quick/four_cases: the study's code path in about a minute, not
+         its results.
+  How long on 2 cores: small about 35 min (1965 s of runs, docs/results/tissue.md), full
+  days (the real-mass DEM cases 117 h each).
   half takes the S2 times of the small pipelines (the S1 wave reaches the S2 band at
   the same time: CV scales with the tissue), full the S2 (time and region) of
   pipelines/tissue/CASE.yaml, searched at full size for E and ER (E: 188 ms on fibres
@@ -89,6 +94,9 @@ SIZES = {
              "s1_rows": 10, "duration_ms": 2000.0},
     "full": {"pipeline": "pipelines/tissue/{case}.yaml", "derived": True, "cells": (1200, 400), "D_nS": 600.0,
              "s1_rows": 15, "duration_ms": 4000.0},
+    # --quick: the small pipelines on 60 x 30 cells for 150 ms, S2 at 80 ms (the code path, not the study)
+    "quick": {"pipeline": "pipelines/tissue/four/{case}_small_s2.yaml", "derived": True, "cells": (60, 30),
+              "D_nS": 55.0, "s1_rows": 4, "duration_ms": 150.0, "s2_ms": 80.0},
 }
 
 
@@ -130,7 +138,7 @@ def plan(a, case):
     if cfg["derived"]:
         nx, ny = cfg["cells"]
         own = a.size == "full"        # the full pipelines hold their own (searched) S2
-        t_s2 = a.s2.get(case, s2_time(tree, pipe) if own else small_s2(case))
+        t_s2 = a.s2.get(case, cfg.get("s2_ms") or (s2_time(tree, pipe) if own else small_s2(case)))
         dur = a.duration or cfg["duration_ms"]
         fields = ["Vm", "SL"] if em else ["Vm"]
         probes = [{"label": lab, "cell": c, "fields": fields} for lab, c in probe_cells(nx, ny).items()]
@@ -550,7 +558,9 @@ def write_doc(path, block, size):
 
 def parse(argv):
     ap = Parser(description=__doc__.split("\n\n")[0], formatter_class=Parser.raw, epilog=__doc__)
-    ap.add_argument("--size", choices=list(SIZES), default="small", help="small (default), half or full")
+    ap.add_argument("--size", choices=list(SIZES), default="small", help="small (default), half, full or quick")
+    ap.add_argument("--quick", action="store_true",
+                    help="--size quick --coarse-dem, runs and doc in out/quick/four_cases (about 1 min)")
     ap.add_argument("--read", metavar="DIR", help="read DIR/CASE.h5 and DIR/CASE_across.h5 instead of running")
     ap.add_argument("--dir", help="where the runs write (default out/four/SIZE)")
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "results", "tissue.md"),
@@ -573,6 +583,13 @@ def parse(argv):
     ap.add_argument("--cardem", default=os.environ.get("CARDEM", os.path.join(ROOT, "build", "bin", "cardem")))
     ap.add_argument("--psd", default=os.environ.get("CARDEM_PSD", os.path.join(ROOT, "build", "bin", "cardem-psd")))
     a = ap.parse_args(argv)
+    if a.quick:
+        q = os.path.join(ROOT, "out", "quick", "four_cases")
+        a.size, a.coarse_dem = "quick", True
+        a.dir = a.dir or os.path.join(q, "runs")
+        if a.out == ap.get_default("out"):
+            a.out = os.path.join(q, "tissue.md")
+        os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     a.cases = [c.strip() for c in a.cases.split(",") if c.strip()]
     bad = [c for c in a.cases if c not in CASES]
     if bad or not a.cases:

@@ -10,6 +10,8 @@ and rat parameter sets, isosarcometric, and plots
       (the paper's Fig. 1 b);
   (c) rat (Rice 2008 Fig. 3 A), Rice's normalised force.
 Usage: PYTHONPATH=build/python /usr/bin/python3 studies/plot_rice_fpca.py [--bin build/bin] [--out PNG]
+It runs in a few seconds; --quick is the same figure into --outdir
+(default out/quick/plot_rice_fpca) instead of docs/models.
 """
 import argparse
 import csv
@@ -45,10 +47,17 @@ def run(binary, extra, tmp, name):
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bin", default=os.path.join(ROOT, "build", "bin"))
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "models", "rice2008_fpca.png"))
+    ap.add_argument("--quick", action="store_true", help="the figure into --outdir (a few seconds)")
+    ap.add_argument("--outdir", help="write the figure here instead of --out")
     a = ap.parse_args()
+    if a.quick:
+        a.outdir = a.outdir or os.path.join(ROOT, "out", "quick", "plot_rice_fpca")
+    if a.outdir:
+        os.makedirs(a.outdir, exist_ok=True)
+        a.out = os.path.join(a.outdir, os.path.basename(a.out))
     exe = os.path.join(a.bin, "rice-fpca")
     with tempfile.TemporaryDirectory() as tmp:
         hu, hu_fit = run(exe, ["--params", "myofilament/rice2008/human_atrial.yaml", "--set", "T_C=24"], tmp, "hu")

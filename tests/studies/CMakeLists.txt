@@ -7,3 +7,29 @@ set_tests_properties(studies_four_cases PROPERTIES TIMEOUT 300 LABELS "studies" 
 # calibrate_colman2013.py fit recovers known parameters from synthetic targets (real cardem runs, ~1 min)
 add_test(NAME studies_calibrate COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_calibrate.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(studies_calibrate PROPERTIES TIMEOUT 300 LABELS "studies" ENVIRONMENT "${CARDEM_STUDY_ENV}")
+# Every study in its quick mode (a small, short scene; seconds to a minute each), into the build tree, docs/ untouched:
+# cardem_study_quick(NAME FILES ARGS...): FILES the comma-separated outputs expected in the test's directory Q.
+function(cardem_study_quick name files)
+  set(q ${CMAKE_CURRENT_BINARY_DIR}/quick_${name})
+  string(REPLACE "@Q@" "${q}" args "${ARGN}")
+  add_test(NAME studies_quick_${name}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_quick.py ${PROJECT_SOURCE_DIR} ${name} ${q} ${files}
+                   ${args})
+  set_tests_properties(studies_quick_${name} PROPERTIES TIMEOUT 300 LABELS "studies" ENVIRONMENT "${CARDEM_TEST_ENV}")
+endfunction()
+cardem_study_quick(single_cell_table single_cell.md,single_cell.png --quick --outdir @Q@)
+cardem_study_quick(characterise_colman2013 colman2013.md,colman2013_af.png --quick --outdir @Q@)
+cardem_study_quick(calibrate_colman2013 calibration.md report --quick --outdir @Q@)
+cardem_study_quick(cv_study tissue_cv.md --quick --out @Q@/tissue_cv.md)
+cardem_study_quick(dem_damping_study dem_damping_strip.csv,dem_damping_strip_top.csv --quick --outdir @Q@
+                   --cardem $<TARGET_FILE:cardem>)
+cardem_study_quick(dem_shortcut_study dem_shortcut.md --quick --keep @Q@ --cardem $<TARGET_FILE:cardem>)
+cardem_study_quick(fibroblast_iv fibroblast_iv_table.md,fibroblast_maccannell2007_iv.png --quick --outdir @Q@
+                   --cardem $<TARGET_FILE:cardem>)
+cardem_study_quick(fibroblast_study fibroblasts.md,fibroblasts_single.png,fibroblasts_tissue.png all --quick
+                   --outdir @Q@ --cardem $<TARGET_FILE:cardem>)
+cardem_study_quick(scheme_study performance.md,performance_schemes.png --quick --outdir @Q@
+                   --tool $<TARGET_FILE:crn_scheme_study>)
+cardem_study_quick(plot_rice_fpca rice2008_fpca.png --quick --outdir @Q@ --bin $<TARGET_FILE_DIR:cardem>)
+cardem_study_quick(four_cases tissue.md,tissue_four_quick_M_vm.png --quick --dir @Q@/runs --out @Q@/tissue.md
+                   --cardem $<TARGET_FILE:cardem> --psd $<TARGET_FILE:cardem-psd>)
