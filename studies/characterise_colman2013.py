@@ -132,9 +132,7 @@ def table(res, mode, beats):
 
 
 def plot(res, beats, png):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from cardem.plot import plt  # matplotlib without a display
     fig, axes = plt.subplots(len(MODES), 2, figsize=(11, 4 * len(MODES)), squeeze=False)
     for ax, (mode, _) in zip(axes, MODES):
         for name, key in SETS:

@@ -27,7 +27,7 @@ import time
 
 from cardem import UserError
 from cardem import cv as cardem_cv
-from cardem._cli import json_clean
+from cardem.cli import json_clean
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CARDEM = os.path.join(ROOT, "build", "bin", "cardem")

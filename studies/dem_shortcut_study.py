@@ -205,9 +205,7 @@ def pct(v):
 def figure(path, runs, ny, nx):
     """Displacement of the top row and of the middle row against time, per
     setting, with the quasi-static estimate (the summed cell shortening)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from cardem.plot import plt  # matplotlib without a display
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     rows = [("top row", ny - 1), (f"row {ny // 2}", ny // 2)]
     for label, out in runs:

@@ -214,9 +214,7 @@ def main():
         print(text)
 
     if a.png:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from cardem.plot import plt  # matplotlib without a display
         fig, ax = plt.subplots(1, 3, figsize=(15, 4.6))
         names = {"fb_I_Kv": "I_Kv", "fb_I_K1": "I_K1", "fb_I_NaK": "I_NaK", "fb_I_bNa": "I_b,Na", "fb_I_ion": "total"}
         Vd = np.linspace(-120, 40, 321)

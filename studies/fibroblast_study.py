@@ -41,7 +41,7 @@ import numpy as np
 
 from cardem import UserError
 from cardem import cv as cardem_cv
-from cardem._cli import json_clean
+from cardem.cli import json_clean
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CARDEM = os.path.join(ROOT, "build", "bin", "cardem")
@@ -229,9 +229,7 @@ def fmt(x, spec=".1f"):
 
 
 def report(revision=None):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from cardem.plot import plt  # matplotlib without a display
     S = json.load(open(os.path.join(WORK, "single.json")))
     T = json.load(open(os.path.join(WORK, "tissue.json")))
     rows = S["rows"]

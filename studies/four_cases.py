@@ -69,8 +69,8 @@ from cardem import cv, s2_search, tips
 from cardem import strain as cardem_strain
 from cardem import png as tissue_png
 from cardem import psd as cardem_psd
-from cardem._cli import Parser, UserError, cli, json_clean
-from cardem._plot import save as save_figure
+from cardem.cli import Parser, UserError, cli, json_clean
+from cardem.plot import save as save_figure
 from cardem.io import open_h5, read_tissue, read_tissue_activation, stimulated_before_activation
 from cardem.pipeline import find_stimulus, load_pipeline, number, pipeline_of_output, stimulus_pulses
 
@@ -385,9 +385,7 @@ def case_figures(a, case, path, res, fields):
 
 def probes_figure(a, results):
     """V at probes 1 and 5 over the run, and their spectra over the window with the DF marked."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from cardem.plot import plt  # matplotlib without a display
     n = len(results)
     fig, axes = plt.subplots(n, 2, figsize=(9.0, 1.9 * n + 0.6), squeeze=False, layout="constrained",
                              gridspec_kw={"width_ratios": [2.2, 1]})

@@ -19,10 +19,9 @@ import os
 import subprocess
 import tempfile
 
-import matplotlib
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+
+from cardem.plot import plt  # matplotlib without a display
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SLS = [1.9, 2.0, 2.1, 2.2, 2.3]

@@ -136,9 +136,7 @@ def table(res, beats, idle):
 
 
 def plot(res, beats, png):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from cardem.plot import plt  # matplotlib without a display
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))
     colors = {"rush_larsen": "C0", "euler": "C3", "rl2": "C2", "rush_larsen+table": "C1",
               "rl2+table": "C4"}

@@ -197,9 +197,7 @@ def main():
     text = "\n".join(text)
     replace_between(doc, BEGIN, END, text)
 
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from cardem.plot import plt  # matplotlib without a display
     fig, axes = plt.subplots(len(modes), 4, figsize=(16, 3.8 * len(modes)), squeeze=False)
     for row, (mode, base, flag) in zip(axes, modes):
         plot(res, mode, row, "beat 101 at 1 Hz, %s (%s.yaml, clamp_Nai_Ki: %s)" % (mode, base, flag))

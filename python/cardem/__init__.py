@@ -13,7 +13,7 @@ Modules (import the one you need; none is loaded by `import cardem`):
 Command-line tools: python3 -m cardem.cv | tips | figures | png | xdmf |
 join | s2_search (each with --help).
 """
-from ._cli import UserError
+from .cli import UserError
 
 __version__ = "0.1"
 __all__ = ["UserError"]

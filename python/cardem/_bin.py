@@ -2,7 +2,7 @@
 import os
 import shutil
 
-from ._cli import UserError
+from .cli import UserError
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 

@@ -3,7 +3,7 @@ import os
 
 import numpy as np
 
-from ._cli import UserError
+from .cli import UserError
 
 
 def open_h5(path):

@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 
-from ._cli import UserError
+from .cli import UserError
 from .pipeline import number, pipeline_of_output, stimulus_pulses
 
 

@@ -1,43 +1,15 @@
 """cardem.tips (the command) — spiral tips and their trajectories from a cardem output file.
 
-    python3 -m cardem.tips OUT.h5 [--iso MV|auto] [--method A|B|both] [--r-um R]
-                    [--t0 MS] [--t1 MS] [--every N] [--max-speed M/S]
-                    [--gap-ms G] [--min-life-ms 10] [--smooth-ms 5]
+    python3 -m cardem.tips OUT.h5 [--iso MV|auto] [--method A|B|both] [--r-um R] [--t0 MS] [--t1 MS]
+                    [--every N] [--max-speed M/S] [--gap-ms G] [--min-life-ms 10] [--smooth-ms 5]
                     [--json] [--csv FILE] [--png FILE [--zoom]]
 
-Reads /fields/Vm [snapshot, cell] and /fields/time_ms (a run with
-output.snapshot_every_ms and snapshot_fields: [Vm]; the paper's tips need
-1 ms or finer) and /tissue. Two detectors (docs/analysis.md,
-"Spiral tips"; the algorithms are in cardem.tips):
-
-A. paper: dV/dt from consecutive snapshots (--deriv backward: V(t_n) -
-   V(t_n-1), the default; central: V(t_n+1) - V(t_n-1)); each cell in one of
-   four classes (dV/dt >= -eps or < -eps) x (V >= I or < I), eps
-   --dvdt-eps (default 0.1 mV/ms, so that resting cells still settling by
-   ~0.01 mV/ms are not "falling"; 0 is the bare sign); a cell is a
-   candidate when all four classes occur among the cells within --r-um of
-   it (default 100 um = one cell length = 6.25 cell widths); candidates
-   connected within r are one tip at their centroid.
-B. phase singularities: phase atan2(-dV/dt, V - V*) (--phase dvdt, the
-   default) or atan2(V(t - tau) - V*, V(t) - V*) (--phase delay, tau
-   --tau-ms, default 5 ms); V* defaults to I; topological charge around
-   every 2 x 2 loop of the (fibre, row) grid; non-zero loops within
-   --merge-um (default 150 um) are one tip of their net charge (-1:
-   turning counterclockwise).
-
-Linker (both methods): nearest-neighbour assignment between successive
-searched snapshots within --max-speed (default 1 m/s = 1 mm per ms) x
-elapsed time, a track surviving --gap-ms without a match (default 0). Per
-track: lifetime (last - first time), mean speed (length of the track
-smoothed over --smooth-ms, over its lifetime), drift in x and y (last -
-first point), meander area (convex hull of the smoothed points, mm^2),
-rotation period and sense from the angle of the excited region (V >= I)
-within --arm-radius-um of the tip (default 1 mm). Tracks lasting longer
-than --min-life-ms (default 10 ms, the paper's) are counted and listed.
-
---iso auto (default): I = -30 mV when the run's own pipeline
-(/meta/pipeline_text) uses an AF-remodelling ionic set (af3, bosch1999),
-else -5 mV (the paper's values for MR/ER and M/E).
+From /fields/Vm snapshots (1 ms or finer) and /tissue: tips by method A
+(the paper's four classes of (dV/dt, V - I) within r) and B (phase
+singularities), linked into tracks, joined into rotors; per track lifetime,
+speed, drift, meander area, rotation period. --iso auto: -30 mV for an
+AF-remodelling ionic set of the run's pipeline, else -5 mV. The algorithms
+are in cardem.tips; docs/analysis.md, "Spiral tips".
 """
 import json
 import math
@@ -48,7 +20,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import tips as tl
-from ._cli import Parser, UserError, cli, fmt, json_clean
+from .cli import Parser, UserError, cli, fmt, json_clean
 from .io import open_h5, read_tissue, snapshot_field, snapshot_times
 from .pipeline import pipeline_of_output
 

@@ -1,37 +1,20 @@
 """cardem.cv — conduction velocity of a plane wave from a cardem output file.
 
-    python3 -m cardem.cv OUT.h5 [--direction along|across] [--at P1,P2] [--margin F]
-                  [--stim-margin N] [--json]
+    python3 -m cardem.cv OUT.h5 [--direction along|across] [--at P1,P2] [--json]
 
-Reads /analysis/activation/t_first_ms (first upward threshold crossing per
-cell, the activation module) and /tissue. Two measures (docs/analysis.md):
-
-1. paper: the S1 plane wave timed between two lines of cells: mean
-   activation time of the row (along: fixed position in the fibre, iy) or
-   of the column (across: fixed fibre, ix) nearest each of two positions,
-   over the interior of that line; CV = |distance between the lines' mean
-   positions| / |difference of their mean times|.
-   Default positions: 25 % and 75 % of the extent, in the direction, of
-   the lines that hold interior cells (so away from borders and stimuli).
-2. fit: least squares t = a x + b y + c over interior cells; velocity
-   v = (a, b) / (a^2 + b^2), speed 1 / sqrt(a^2 + b^2), direction, RMS of
-   the residuals; and the axis CV 1/|b| (along) or 1/|a| (across), the
-   front's speed along the fibres (or across them) even when it is tilted.
-
-Interior: cells at least --margin (default 0.1) of the cell count away from
-every border in both index directions (at least 1 cell), not stimulated
-before they activated (stimuli from /meta/pipeline_text) and not within
---stim-margin cells (default: the border margin) of such a cell, and
-activated (t_first not NaN).
-Units: positions in um, times in ms, so um/ms = mm/s; reported in m/s
-(1 m/s = 1000 um/ms).
+From /analysis/activation/t_first_ms and /tissue, over the interior cells
+(away from the borders and from the cells a stimulus fired): "paper", the
+wave timed between two lines of cells, and "fit", least squares
+t = a x + b y + c (speed, direction, axis CV, RMS). Positions in um, times
+in ms, speeds in m/s. The method, the interior and the tests:
+docs/analysis.md, "Conduction velocity".
 """
 import json
 import math
 
 import numpy as np
 
-from ._cli import Parser, UserError, cli, fmt, json_clean
+from .cli import Parser, UserError, cli, fmt, json_clean
 from .io import read_tissue_activation
 
 

@@ -2,7 +2,7 @@
 begin and an end marker comment (the tables the studies regenerate)."""
 import re
 
-from ._cli import UserError
+from .cli import UserError
 
 
 def replace_between(path, begin, end, text):

@@ -1,32 +1,16 @@
 """cardem.figures — the figures of a cardem run, each a PNG from its HDF5 file.
 
-    python3 -m cardem.figures traces OUT.h5 -o tr.png [--probes 1,3,5] [--fields Vm,SL,Cai]
-    python3 -m cardem.figures traces OUT.h5 -o tr.png --cells 0,240 [--fields Vm]
+    python3 -m cardem.figures traces OUT.h5 -o tr.png [--probes 1,3,5] [--fields Vm,SL,Cai] [--cells 0,240]
     python3 -m cardem.figures psd OUT.h5 -o psd.png [--probe 1,5 | --cell 1234] [--from-ms 1000 --to-ms 3000]
     python3 -m cardem.figures strain-range OUT.h5 -o sr.png [--field fibre_strain] [--json]
     python3 -m cardem.figures all OUT.h5 --outdir DIR
 
-traces: the recorded series of the probes (/probes/LABEL/FIELD with
-/probes/LABEL/time_ms): one panel per field (default Vm and SL, those the
-probes record; --fields any recorded field or state, by its path
-"ionic/Cai" or its last part "Cai"), one line per probe, time in ms; or
-with --cells the columns of the snapshots /fields/FIELD.
-psd: runs cardem-psd (--psd-bin; default build/bin/cardem-psd beside
-build/bin/cardem, else beside cardem on PATH) with --csv and --json and
-plots each spectrum with log power, the dominant peak marked and its DF
-(and 1/CL) in the legend. Without --probe/--cell: every probe recording
-the field (cardem-psd's default).
-strain-range: min, max and the 5th/95th percentiles over the tissue of a
-snapshot field (default fibre_strain) at every snapshot against time;
---json prints the overall range (min and max over cells and times, where
-and when, the lowest 5th and highest 95th percentile) instead of, or with
--o as well as, the PNG.
-all: the full set for one run in --outdir, named after the file's stem:
-traces, psd, V snapshots (cardem.png vm), maps of each strain field
-(cardem.png field), their strain-range, the activation map
-(cardem.png activation) and the tip trajectories (cardem.tips --png, its
-text report in STEM_tips.txt). What the file lacks is skipped with a
-one-line note.
+traces: probe series (or snapshot columns) against time; psd: the spectra
+of cardem-psd (cardem.psd) with the dominant peak marked; strain-range:
+min, max and 5th/95th percentiles of a snapshot field over the tissue
+(cardem.strain); all: every figure the file allows (traces, psd, V
+snapshots, strain maps and ranges, activation map, tip trajectories), what
+it lacks skipped with a note. docs/analysis.md, "Figures and ParaView".
 """
 import contextlib
 import io
@@ -41,9 +25,9 @@ import numpy as np
 from . import png as tissue_png
 from . import psd as _psd
 from . import strain
-from ._cli import Parser, UserError, cli, json_clean
+from .cli import Parser, UserError, cli, json_clean
 from ._h5 import attr as _attr
-from ._plot import plt, save, unit_label
+from .plot import plt, save, unit_label
 from .io import open_h5, probe_datasets, probe_field, read_tissue, snapshot_field, snapshot_fields, snapshot_times
 
 STRAIN_FIELDS = strain.STRAIN_FIELDS

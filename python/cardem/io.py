@@ -16,7 +16,7 @@ Units: positions in um, times in ms, Vm in mV.
 """
 import numpy as np
 
-from ._cli import UserError
+from .cli import UserError
 from ._h5 import attr as _attr
 from ._h5 import open_h5
 

@@ -2,30 +2,12 @@
 
     python3 -m cardem.join SEG0.h5 SEG1.h5 ... -o OUT.h5 [--no-fields] [--force]
 
-A long run is made as segments, each `cardem run ... --restore CKPT
---checkpoint CKPT` from where the one before stopped (docs/results/tissue_s2.md).
-Each segment's file starts with the state the previous one ended with, so
-its first snapshot and first probe sample repeat the previous file's last
-ones. OUT.h5 holds the whole run as one uninterrupted run would write it:
-
-  /fields/*, /probes/*/*   concatenated in time, each joint sample once
-                           (--no-fields: probes only, no snapshots)
-  /analysis/*              the last segment's (analysis states are in the
-                           checkpoint, so its values cover the whole run)
-  /tissue/*, /meta/*       the first segment's, with /meta duration_ms of
-                           the last and /meta/joined_from listing the parts
-
-A segment that was stopped after its last checkpoint overlaps the next one,
-restored from that checkpoint: it is cut where the next one starts.
-
-Checks (a clear one-line error and exit 2, nothing written): every file is a
-cardem output of the same cells and dt; each segment starts where the one
-before ended, or inside it at one of its sample times (to dt / 2), or at
-most one sampling interval after it; the joint sample is bit for bit the
-previous file's at that time, so that a segment from another run, or a
-gap, cannot slip in. OUT.h5 is
-written beside itself as OUT.h5.tmp and moved into place at the end; an
-existing OUT.h5 is kept unless --force.
+Each segment (cardem run --restore of the previous one's checkpoint) repeats
+the previous one's last sample: OUT.h5 holds /fields and /probes
+concatenated with each joint sample once, /analysis and /meta of the last
+segment and /meta/joined_from, as one uninterrupted run would write them;
+segments out of order, with gaps, or of another run are refused.
+docs/analysis.md, "Runs made in segments".
 """
 import argparse
 import os
@@ -33,7 +15,7 @@ import os
 import h5py
 import numpy as np
 
-from ._cli import UserError, cli
+from .cli import UserError, cli
 
 BLOCK = 64  # snapshots copied at a time (a full-size Vm snapshot is 1.9 MB as float32)
 

@@ -3,14 +3,14 @@
 name and their pulse times as written (find_stimulus, stimulus_pulses),
 and the pipeline a run used, from its output file (pipeline_of_output).
 
-Units: times in ms. Errors are UserError (cardem._cli)."""
+Units: times in ms. Errors are UserError (cardem.cli)."""
 import os
 import re
 
 import numpy as np
 import yaml
 
-from ._cli import UserError
+from .cli import UserError
 from ._h5 import attr as _attr
 
 

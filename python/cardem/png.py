@@ -1,47 +1,24 @@
 """cardem.png — PNG pictures of a cardem tissue run.
 
-    python3 -m cardem.png vm OUT.h5 -o v.png --times 10,50,100 [--split]
-    python3 -m cardem.png vm OUT.h5 -o v.png --every 50 [--vmin -90 --vmax 40]
-    python3 -m cardem.png vm OUT.h5 -o v.png --times 100 --deformed --magnify 100
+    python3 -m cardem.png vm OUT.h5 -o v.png --times 10,50,100 [--split] [--deformed --magnify 100]
     python3 -m cardem.png field OUT.h5 --field fibre_strain -o s.png --times 100,200 [--cmap RdBu_r]
     python3 -m cardem.png activation OUT.h5 -o act.png [--iso-step 5]
 
-vm: the membrane potential snapshots /fields/Vm (output.snapshot_every_ms
-with snapshot_fields: [Vm]) at the snapshot nearest each time (refused if
-none lies within half a snapshot interval), one panel per time in one file,
-or with --split one file per time (OUT_t<time>ms.png). Fixed colour range
-(default -90..40 mV) so that panels and files compare.
-field: the same for any snapshot field (--field NAME: fibre_strain,
-strain, I_sac, SL, ...). Default colour range: for a name containing
-"strain" symmetric about 0 (max |value| over the chosen times, colormap
-RdBu_r), else min..max over the chosen times (viridis); the colour bar
-carries the field's name and the unit attribute of /fields/NAME.
---deformed (vm, field): each cell drawn at its snapshot position
-/fields/x, /fields/y (snapshot_fields: [x, y]) at that time, the
-displacement from the layout (/tissue) multiplied by --magnify (default 1).
-activation: the activation-time map /analysis/activation/t_first_ms with
-isochrones every --iso-step ms (default: a round step giving about 12
-lines); never-activated cells are grey, outside the tissue is white.
-
-Every cell is drawn as its own rectangle, width cell_width_um (x) by its
-share of the fibre (y): fibre ix is a column of cells at x = its centre
-+- width/2, each cell from halfway to its lower neighbour to halfway to its
-upper one (+- length/2 at the fibre's ends). So the per-fibre vertical
-offsets of the fibres layout are drawn as they are (a quad mesh with two
-vertex columns per fibre); grids are the special case of no offsets.
-Deformed, each cell is centred at its own displaced x (two vertex rows per
-cell) and spans halfway to its displaced neighbours in the fibre.
-Axes in mm with equal scales (the tissue's real aspect).
+vm and field: snapshots of /fields/Vm or any /fields/NAME drawn on the
+cells (one panel per time, or one file each with --split; strains on a
+symmetric colour range; --deformed at the moving centres /fields/x, y);
+activation: the map of /analysis/activation/t_first_ms with isochrones.
+docs/analysis.md, "Pictures".
 """
 import math
 import os
 
 import numpy as np
 
-from ._cli import Parser, UserError, cli
+from .cli import Parser, UserError, cli
 from .io import open_h5, read_tissue, read_tissue_activation, snapshot_field, snapshot_times
 
-from ._plot import plt, save, unit_label
+from .plot import plt, save, unit_label
 
 
 def cell_mesh(T, xy=None):

@@ -18,7 +18,7 @@ import tempfile
 import numpy as np
 
 from ._bin import find_binary
-from ._cli import UserError
+from .cli import UserError
 
 
 def spectra(path, field="Vm", probes=(), cells=(), from_ms=None, to_ms=None, pad=None, fmin_hz=None,

@@ -4,37 +4,12 @@
                          [--s2 s2] [--observe 1000] [--set PATH=VALUE ...] [--jobs 2] [--json] [--keep]
     python3 -m cardem.s2_search --classify OUT.h5 [--s2 s2]      classify one finished run
 
-The pipeline has an S1 stimulus (t = 1 ms), an S2 stimulus found by name
-(--s2, default s2; t_ms or start_ms is what is changed) and the activation
-module in stages.analysis. Each trial is `cardem run` with
-  --set stimuli.<i>.t_ms=T  --set time.duration_ms=T+OBSERVE
-  --set stages.analysis[.<k>].t_start_ms=T  (activation counted from S2 on)
-started from one checkpoint of S1 taken just before --t-min (--restore),
-and is classified from /analysis/activation (classify(); thresholds below):
-
-  block              fewer than --s2-fraction (0.5) of the S2 cells activate, or fewer
-                     than --escape-cells (10) cells activate outside the S2 neighbourhood
-                     (the S2 region's index box grown by --near-fibres 10 fibres and
-                     --near-rows 3 cells)
-  single_wave        the S2 wave escapes, no cell re-activates, activity has died
-  transient_reentry  >= --reentry-cells (5) cells activate twice, >= --reentry-gap
-                     (50) ms apart, but the last activation anywhere is earlier than
-                     --active-window (50) ms before the end
-  sustained_spiral   re-activation, >= --reentry-cells cells activated at least 1 +
-                     --spiral-turns (2) times (two re-entries: one loop that is still
-                     running is not yet a spiral) and an activation within the last
-                     --active-window ms
-  unresolved         the wave escaped and is still active at the end, but nothing
-                     re-activated or fewer cells than that re-entered twice: the
-                     observation is too short (counted as not a spiral; lengthen
-                     --observe)
-
-Search: coarse scan t-min, t-min+step, ... <= t-max (stops at the first
-spiral unless --full-scan), then bisection between the last non-spiral and
-the first spiral time until the bracket is <= --tol ms; times are rounded
-to multiples of dt. Assumes non-spiral below and spiral above inside that
-bracket (the lower edge of the vulnerable window). Exit 0 when a spiral
-time is found, 1 when none is, 2 on bad input.
+Each trial is `cardem run` of the pipeline with the S2 stimulus (found by
+name) moved to time T, from a checkpoint of the shared S1 part; its
+activation record, counted from S2 on, is classified as block,
+single_wave, transient_reentry, sustained_spiral or unresolved; a scan by
+--step then a bisection to --tol find the earliest spiral. Times in ms.
+docs/analysis.md, "S2 timing" (the classes' rules, the options).
 """
 import concurrent.futures
 import json
@@ -47,7 +22,7 @@ import time
 
 import numpy as np
 
-from ._cli import Parser, UserError, cli, json_clean
+from .cli import Parser, UserError, cli, json_clean
 from .io import end_time_ms, format_version, open_h5, read_activation, read_tissue, stimuli
 from .pipeline import apply_set, find_stimulus, load_pipeline, number, pipeline_of_output
 

@@ -3,7 +3,7 @@ and time (figures.py's strain-range, the four-case table's strain cells).
 Strains are dimensionless (unit "1")."""
 import numpy as np
 
-from ._cli import UserError
+from .cli import UserError
 from .io import open_h5, read_tissue, snapshot_field, snapshot_times
 
 STRAIN_FIELDS = ("fibre_strain", "strain")

@@ -350,5 +350,5 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    from ._cli import cli
+    from .cli import cli
     cli(main, "cardem.tips")

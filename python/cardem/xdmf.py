@@ -3,29 +3,16 @@
     python3 -m cardem.xdmf OUT.h5                 # writes OUT.xmf next to OUT.h5
     python3 -m cardem.xdmf OUT.h5 -o view/OUT.xmf # elsewhere (the HDF5 path is made relative to it)
 
-The file describes, without copying any data, a temporal collection of
-grids, one per snapshot time (/fields/time_ms): one vertex per cell
-(topology Polyvertex), at the cell centres /tissue/x_um, y_um, or, when the
-run recorded the moving positions /fields/x and /fields/y, at the row of
-those for that time (the geometry then moves with the tissue). Attributes
-on the vertices: every snapshot field /fields/NAME as the HyperSlab of its
-row for that time (start (k, 0), count (1, n_cells)), named as the
-dataset (Vm, fibre_strain, x, ...); and, the same at every time, the
-per-cell datasets of /tissue (fibre, row, degree) and /analysis, named by
-their path below it (activation/t_first_ms, ...).
-A file without snapshots gets one grid of those static attributes.
-
-In ParaView: File > Open OUT.xmf, reader "XDMF Reader" or "Xdmf3 Reader
-S"; Apply; colour by Vm; the time controls step through the snapshots.
-Points are drawn as points; Representation "Points" with a point size of
-a few pixels, or the Glyph filter, shows each cell.
+It references, without copying, one grid per snapshot time: one vertex per
+cell at /tissue/x_um, y_um (or the moving /fields/x, y), every snapshot
+field as a node attribute. docs/analysis.md, "ParaView".
 """
 import os
 import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from ._cli import Parser, UserError, cli
+from .cli import Parser, UserError, cli
 from .io import open_h5, snapshot_fields
 
 

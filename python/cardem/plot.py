@@ -6,7 +6,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ._cli import UserError  # noqa: E402
+from .cli import UserError  # noqa: E402
 
 
 def save(fig, path, dpi=150):
