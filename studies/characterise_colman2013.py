@@ -132,7 +132,7 @@ def table(res, mode, beats):
 
 
 def plot(res, beats, png):
-    from cardem.plot import plt  # matplotlib without a display
+    from cardem.plot import plt, save  # matplotlib without a display (Agg)
     fig, axes = plt.subplots(len(MODES), 2, figsize=(11, 4 * len(MODES)), squeeze=False)
     for ax, (mode, _) in zip(axes, MODES):
         for name, key in SETS:
@@ -147,7 +147,7 @@ def plot(res, beats, png):
                   title="Ca2+ transients (Nai/Ki %s)" % mode)
         ax[0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(png, dpi=110)
+    save(fig, png, dpi=110)
 
 
 def main():

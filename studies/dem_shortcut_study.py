@@ -205,7 +205,7 @@ def pct(v):
 def figure(path, runs, ny, nx):
     """Displacement of the top row and of the middle row against time, per
     setting, with the quasi-static estimate (the summed cell shortening)."""
-    from cardem.plot import plt  # matplotlib without a display
+    from cardem.plot import plt, save  # matplotlib without a display (Agg)
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     rows = [("top row", ny - 1), (f"row {ny // 2}", ny // 2)]
     for label, out in runs:
@@ -228,7 +228,7 @@ def figure(path, runs, ny, nx):
         a.set_ylabel("y - y(0) (um)")
         a.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    save(fig, path, dpi=90)
 
 
 def main():

@@ -214,7 +214,7 @@ def main():
         print(text)
 
     if a.png:
-        from cardem.plot import plt  # matplotlib without a display
+        from cardem.plot import plt, save  # matplotlib without a display (Agg)
         fig, ax = plt.subplots(1, 3, figsize=(15, 4.6))
         names = {"fb_I_Kv": "I_Kv", "fb_I_K1": "I_K1", "fb_I_NaK": "I_NaK", "fb_I_bNa": "I_b,Na", "fb_I_ion": "total"}
         Vd = np.linspace(-120, 40, 321)
@@ -243,7 +243,7 @@ def main():
         ax[2].legend(fontsize=8)
         fig.suptitle("fibroblast_maccannell2007 (MacCannell et al. 2007) on cardem: studies/fibroblast_iv.py")
         fig.tight_layout()
-        fig.savefig(a.png, dpi=110)
+        save(fig, a.png, dpi=110)
         print(f"wrote {a.png}")
 
     if a.check:

@@ -229,7 +229,7 @@ def fmt(x, spec=".1f"):
 
 
 def report(revision=None):
-    from cardem.plot import plt  # matplotlib without a display
+    from cardem.plot import plt, save  # matplotlib without a display (Agg)
     S = json.load(open(os.path.join(WORK, "single.json")))
     T = json.load(open(os.path.join(WORK, "tissue.json")))
     rows = S["rows"]
@@ -285,8 +285,7 @@ def report(revision=None):
     ax[0].set(ylabel="APD90 (ms)", title="colman2013 myocyte + n MacCannell fibroblasts, 1 Hz")
     ax[1].set(ylabel="resting potential (mV)", title="rest before the last beat")
     fig.tight_layout()
-    fig.savefig(os.path.join(DOCS, "fibroblasts_single.png"), dpi=110)
-    plt.close(fig)
+    save(fig, os.path.join(DOCS, "fibroblasts_single.png"), dpi=110)
 
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     for direction in ("along", "across"):
@@ -303,8 +302,7 @@ def report(revision=None):
     for x in ax:
         x.legend()
     fig.tight_layout()
-    fig.savefig(os.path.join(DOCS, "fibroblasts_tissue.png"), dpi=110)
-    plt.close(fig)
+    save(fig, os.path.join(DOCS, "fibroblasts_tissue.png"), dpi=110)
     md = os.path.join(DOCS, "fibroblasts.md")
     with open(md, "w") as f:
         if revision is None:

@@ -71,7 +71,7 @@ from cardem import png as tissue_png
 from cardem import psd as cardem_psd
 from cardem.cli import Parser, UserError, cli, json_clean
 from cardem.plot import save as save_figure
-from cardem.io import open_h5, read_tissue, read_tissue_activation, stimulated_before_activation
+from cardem.io import open_h5, read_tissue
 from cardem.pipeline import find_stimulus, load_pipeline, number, pipeline_of_output, stimulus_pulses
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -255,18 +255,13 @@ def cv_along(path):
         if "analysis/activation@all/t_first_ms" not in f:
             raise UserError(f"{path}: no /analysis/activation@all (an activation instance on population all "
                             f"from t = 0) for the S1 wave's CV")
-        T = read_tissue(f, path)
-        t = np.asarray(f["analysis/activation@all/t_first_ms"][:], float)
-        stim = stimulated_before_activation(f, t)
-    return cv_measures(T, t, stim, "along", path)
+    return cv_measures(path, "along", "activation@all")
 
 
-def cv_measures(T, t, stim, direction, path):
-    ok, _ = cv.interior_mask(T, t, stim, 0.1, None)
-    if not ok.any():
-        raise UserError(f"{path}: no interior activated cell for the CV {direction}")
-    p = cv.paper_cv(T, t, ok, direction, None)
-    q = cv.fit_cv(T, t, ok, direction)
+def cv_measures(path, direction, group="activation"):
+    """cardem.cv.measure's paper and fit CV (m/s) of a plane wave."""
+    r = cv.measure(path, direction, group=group)
+    p, q = r["paper"], r["fit"]
     return {"paper_m_s": p["cv_m_s"], "fit_axis_m_s": q["axis_cv_m_s"], "fit_rms_ms": q["rms_ms"],
             "angle_deg": q["angle_deg"]}
 
@@ -333,8 +328,7 @@ def analyse_case(a, case, window_arg):
                                               "last_activation_ms", "max_count")},
            "dem": dem_setting(tree), "window_ms": list(window)}
     res["cv_along"] = cv_along(path)
-    Tx, Ax = read_tissue_activation(across)
-    res["cv_across"] = cv_measures(Tx, Ax["t_first_ms"], Ax["stimulated"], "across", across)
+    res["cv_across"] = cv_measures(across, "across")
     res["psd"], res["spectra"] = psd(a, path, window)
     png = fig_path(a, f"{case}_tips") if a.figures else None
     res["tips"] = tip_measures(path, case, t_s2, png)

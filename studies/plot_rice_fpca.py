@@ -21,7 +21,7 @@ import tempfile
 
 import numpy as np
 
-from cardem.plot import plt  # matplotlib without a display
+from cardem.plot import plt, save  # matplotlib without a display (Agg)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SLS = [1.9, 2.0, 2.1, 2.2, 2.3]
@@ -89,7 +89,7 @@ def main():
         x.grid(alpha=0.3)
         x.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
-    fig.savefig(a.out, dpi=110)
+    save(fig, a.out, dpi=110)
     print(a.out)
 
 

@@ -136,7 +136,7 @@ def table(res, beats, idle):
 
 
 def plot(res, beats, png):
-    from cardem.plot import plt  # matplotlib without a display
+    from cardem.plot import plt, save  # matplotlib without a display (Agg)
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))
     colors = {"rush_larsen": "C0", "euler": "C3", "rl2": "C2", "rush_larsen+table": "C1",
               "rl2+table": "C4"}
@@ -166,7 +166,7 @@ def plot(res, beats, png):
     fig.suptitle("CRN-family schemes: error vs cost (dt in ms next to the CRN points; "
                  "only dt the modules accept)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(png, dpi=110)
+    save(fig, png, dpi=110)
 
 
 def main():

@@ -197,12 +197,12 @@ def main():
     text = "\n".join(text)
     replace_between(doc, BEGIN, END, text)
 
-    from cardem.plot import plt  # matplotlib without a display
+    from cardem.plot import plt, save  # matplotlib without a display (Agg)
     fig, axes = plt.subplots(len(modes), 4, figsize=(16, 3.8 * len(modes)), squeeze=False)
     for row, (mode, base, flag) in zip(axes, modes):
         plot(res, mode, row, "beat 101 at 1 Hz, %s (%s.yaml, clamp_Nai_Ki: %s)" % (mode, base, flag))
     fig.tight_layout()
-    fig.savefig(png, dpi=100)
+    save(fig, png, dpi=100)
     print(text)
     print("wrote %s and %s" % (doc, png))
 

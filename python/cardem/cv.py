@@ -118,19 +118,21 @@ def parse_at(text):
     return v
 
 
-def measure(path, direction="along", at_um=None, margin=0.1, stim_margin=None, stim_exclusion=True):
+def measure(path, direction="along", at_um=None, margin=0.1, stim_margin=None, stim_exclusion=True,
+            group="activation"):
     """Both CV measures of the plane wave of the output file at path (see
     the module doc): direction "along" (the fibres, y) or "across" (x);
     at_um: the paper method's two positions (um; default 25 % and 75 % of
     the interior's extent); margin: border margin as a fraction of the cells
     in each index direction; stim_margin: cells left out around stimulated
-    ones (default: the border margin). Returns a dict: "paper" (cv_m_s,
+    ones (default: the border margin); group: the activation record
+    /analysis/GROUP (e.g. "activation@all"). Returns a dict: "paper" (cv_m_s,
     positions_um, mean_t_ms, ...), "fit" (speed_m_s, axis_cv_m_s, vx_m_s,
     vy_m_s, angle_deg, rms_ms, ...), and what was used (interior_cells,
     border margins, stimulated_cells, threshold_mV). Speeds in m/s."""
     if not 0 <= margin < 0.5:
         raise UserError(f"--margin {margin} must be in [0, 0.5)")
-    T, A = read_tissue_activation(path)
+    T, A = read_tissue_activation(path, group)
     t_first = A["t_first_ms"]
     stim = A["stimulated"] if stim_exclusion else None
     ok, excl = interior_mask(T, t_first, stim, margin, stim_margin)

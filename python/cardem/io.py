@@ -72,23 +72,26 @@ def read_tissue(f, path):
             "layout": layout or "?", "grid": grid}
 
 
-def read_activation(f, path):
+def read_activation(f, path, group="activation"):
+    """/analysis/GROUP (an activation module's record): t_first_ms,
+    t_last_ms (ms, NaN where a cell never activated), count, and the
+    module's threshold_mV and t_start_ms."""
     hint = "add the activation module to stages.analysis"
     out = {}
     for k in ("t_first_ms", "t_last_ms", "count"):
-        out[k] = np.asarray(_need(f, path, "analysis/activation/" + k, hint)[:], float)
-    g = f["analysis/activation"]
+        out[k] = np.asarray(_need(f, path, f"analysis/{group}/{k}", hint)[:], float)
+    g = f["analysis/" + group]
     out["threshold_mV"] = _attr(g, "threshold_mV", float("nan"))
     out["t_start_ms"] = _attr(g, "t_start_ms", 0.0)
     return out
 
 
-def read_tissue_activation(path):
+def read_tissue_activation(path, group="activation"):
     """(tissue, activation) of an output file whose t_first_ms has one value
     per cell and at least one activated cell."""
     with open_h5(path) as f:
         T = read_tissue(f, path)
-        A = read_activation(f, path)
+        A = read_activation(f, path, group)
         A["stimulated"] = stimulated_before_activation(f, A["t_first_ms"])
     t = A["t_first_ms"]
     if t.size != T["n"]:

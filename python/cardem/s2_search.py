@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 
+from ._bin import find_binary
 from .cli import Parser, UserError, cli, json_clean
 from .io import end_time_ms, format_version, open_h5, read_activation, read_tissue, stimuli
 from .pipeline import apply_set, find_stimulus, load_pipeline, number, pipeline_of_output
@@ -173,14 +174,6 @@ def search(trial, t_min, t_max, step, tol, dt, jobs=1, full_scan=False):
 
 # ---- running cardem -------------------------------------------------------------
 
-def default_cardem():
-    env = os.environ.get("CARDEM")
-    if env:
-        return env
-    here = os.path.dirname(os.path.abspath(__file__))
-    return os.path.join(os.path.dirname(here), "build", "bin", "cardem")
-
-
 def activation_path(tree, path):
     st = (tree.get("stages") or {}).get("analysis")
     if isinstance(st, dict) and st.get("module") == "activation":
@@ -198,7 +191,7 @@ class Runner:
 
     def __init__(self, a, tree, workdir):
         self.a, self.workdir = a, workdir
-        self.cardem = a.cardem
+        self.cardem = a.cardem or find_binary("cardem")
         self.idx, s = find_stimulus(tree, a.s2, a.pipeline)
         self.key = "t_ms" if "t_ms" in s else "start_ms"
         if self.key == "start_ms" and int(s.get("count", 1)) != 1:
@@ -330,7 +323,7 @@ def main(argv):
     ap.add_argument("--full-scan", action="store_true", help="run the whole coarse scan even after a spiral")
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                     help="extra cardem override for every run (repeatable)")
-    ap.add_argument("--cardem", default=default_cardem(), help="cardem binary (default: $CARDEM or build/bin/cardem)")
+    ap.add_argument("--cardem", help="cardem binary (default: $CARDEM_BIN, else beside the package, else PATH)")
     ap.add_argument("--threads", type=int, help="--threads for each cardem run")
     ap.add_argument("--jobs", type=int, default=1, help="coarse-scan trials run at once (default 1)")
     ap.add_argument("--s1-threads", type=int,
