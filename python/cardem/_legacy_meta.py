@@ -13,6 +13,7 @@ from .pipeline import number, pipeline_of_output, stimulus_pulses
 
 
 def tissue_shape(tree):
+    """(cells_x, cells_y) of a pipeline tree (count x 1 for layout cells)."""
     t = tree.get("tissue") or {}
     if t.get("layout") == "cells":
         return int(t.get("count", 1)), 1
@@ -69,12 +70,14 @@ def select_mask(tree, sel, base_dir, what="selector", xy=None):
     return m
 
 def population_mask(tree, name, base_dir, xy=None):
+    """Boolean mask of the cells of population NAME of the pipeline tree."""
     pops = tree.get("populations") or {}
     if name not in pops:
         raise UserError(f"population '{name}' is not declared under populations:")
     return select_mask(tree, pops[name], base_dir, f"populations.{name}", xy)
 
 def stimulus_cells(tree, s, base_dir, xy=None):
+    """Boolean mask of the cells a stimulus s reaches (its region, population, or all)."""
     nx, ny = tissue_shape(tree)
     if "region" in s:
         return select_mask(tree, s["region"], base_dir, f"stimulus {s.get('name')}.region", xy)

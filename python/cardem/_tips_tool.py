@@ -60,6 +60,7 @@ class Rows:
 
 
 def parse(argv):
+    """The tips command's options (argparse namespace) from argv."""
     ap = Parser(description=__doc__.split("\n\n")[0], formatter_class=Parser.raw, epilog=__doc__)
     ap.add_argument("file", help="cardem output (.h5) with /fields/Vm and /fields/time_ms")
     ap.add_argument("--iso", default="auto", help="isovalue I in mV, or auto (default; see below)")
@@ -191,6 +192,7 @@ def rotors_of(tracks, times, idx, a):
 
 
 def summary(tracks, tips, idx, times):
+    """Counts and means of a method's tracks: all, the long ones (over --min-life-ms), lifetime-weighted speed (m/s), the longest."""
     longs = [s for s in tracks if s["long"]]
     counts = np.array([len(p) for p in tips])
     w = np.array([s["lifetime_ms"] for s in longs])
@@ -235,6 +237,7 @@ def agreement(times_a, tips_a, times_b, tips_b):
 
 
 def analyse(a):
+    """(result dict, tissue) of the options a: tips per searched snapshot, tracks and rotors per method."""
     t_start = time.perf_counter()
     with open_h5(a.file) as f:
         T = read_tissue(f, a.file)
@@ -331,6 +334,7 @@ def analyse(a):
 
 
 def print_text(res, a):
+    """The text report of analyse()'s result to stdout (the command's output)."""
     p = res["parameters"]
     print(f"{res['file']}: {res['layout']} tissue {res['cells_x']} x {res['cells_y']} cells, "
           f"{res['snapshots_in_file']} snapshots every {fmt(res['snapshot_step_ms'])} ms; "
@@ -387,6 +391,7 @@ def print_text(res, a):
 
 
 def write_csv(res, path):
+    """One CSV row per tracked tip (method, track, t_ms, x_um, y_um, long) to path."""
     try:
         with open(path, "w") as fh:
             fh.write("method,track,t_ms,x_um,y_um,long\n")
@@ -399,6 +404,7 @@ def write_csv(res, path):
 
 
 def write_png(res, T, path, zoom):
+    """The figure of the tracks over the tissue (optionally zoomed on them) to path."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -451,6 +457,7 @@ def write_png(res, T, path, zoom):
 
 
 def main(argv):
+    """The command python3 -m cardem.tips: exit status."""
     a = parse(argv)
     res, T = analyse(a)
     if a.csv:

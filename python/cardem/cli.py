@@ -22,6 +22,7 @@ class Parser(argparse.ArgumentParser):
     raw = argparse.RawDescriptionHelpFormatter
 
     def error(self, message):
+        """Raise UserError instead of printing the usage block."""
         raise UserError(f"{message} (see --help)")
 
 

@@ -109,6 +109,7 @@ def fit_cv(T, t_first, ok, direction):
 
 
 def parse_at(text):
+    """--at 'P1,P2' (mm) as two positions in um."""
     try:
         v = [float(s) * 1000.0 for s in text.split(",")]
     except ValueError:
@@ -147,6 +148,7 @@ def measure(path, direction="along", at_um=None, margin=0.1, stim_margin=None, s
 
 
 def main(argv):
+    """The command python3 -m cardem.cv: exit status."""
     ap = Parser(description=__doc__.split("\n\n")[0],
                                  formatter_class=Parser.raw, epilog=__doc__)
     ap.add_argument("file", help="cardem output (.h5) with /analysis/activation")

@@ -34,6 +34,7 @@ STRAIN_FIELDS = strain.STRAIN_FIELDS
 
 
 def csv_list(text, what):
+    """The non-empty items of a comma-separated option value."""
     v = [s.strip() for s in (text or "").split(",") if s.strip()]
     if text is not None and not v:
         raise UserError(f"{what} is empty")
@@ -41,6 +42,7 @@ def csv_list(text, what):
 
 
 def natural(s):
+    """Sort key that orders embedded numbers by value (probe 2 before probe 10)."""
     return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", s)]
 
 
@@ -50,6 +52,7 @@ def window(t, a):
 
 
 def span(a):
+    """' A–B ms' of --from-ms/--to-ms for messages."""
     return strain.span(a.from_ms, a.to_ms)
 
 
@@ -153,6 +156,7 @@ def traces_figure(a):
 
 
 def cmd_traces(a):
+    """figures traces: writes the PNG, prints its path."""
     print(save(traces_figure(a), a.output))
     return 0
 
@@ -213,6 +217,7 @@ def psd_figure(a):
 
 
 def cmd_psd(a):
+    """figures psd: writes the PNG, prints its path."""
     print(save(psd_figure(a)[0], a.output))
     return 0
 
@@ -247,6 +252,7 @@ def range_figure(a, t, st, s):
 
 
 def cmd_strain_range(a):
+    """figures strain-range: the PNG and/or the JSON summary."""
     if not a.output and not a.json:
         raise UserError("give -o FILE.png, --json, or both")
     t, st, s = strain.field_range(a.file, a.field, a.from_ms, a.to_ms)
@@ -325,6 +331,7 @@ def plan(a):
 
 
 def cmd_all(a):
+    """figures all: every figure the file allows into --outdir."""
     if not os.path.isdir(a.outdir):
         raise UserError(f"--outdir {a.outdir}: no such directory")
     if a.panels < 1:
@@ -364,6 +371,7 @@ def cmd_all(a):
 # ---- command line -----------------------------------------------------------
 
 def parse(argv):
+    """The figures command's options from argv."""
     ap = Parser(description=__doc__.split("\n\n")[0], formatter_class=Parser.raw, epilog=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True, parser_class=Parser)
 
@@ -411,6 +419,7 @@ def parse(argv):
 
 
 def main(argv):
+    """The command python3 -m cardem.figures: exit status."""
     a = parse(argv)
     return {"traces": cmd_traces, "psd": cmd_psd, "strain-range": cmd_strain_range, "all": cmd_all}[a.cmd](a)
 

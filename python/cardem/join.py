@@ -21,6 +21,7 @@ BLOCK = 64  # snapshots copied at a time (a full-size Vm snapshot is 1.9 MB as f
 
 
 def open_segment(path):
+    """A segment opened read-only; UserError unless it is a cardem output (/meta with dt_ms, n_cells)."""
     if not os.path.exists(path):
         raise UserError(f"{path}: no such file")
     try:
@@ -76,11 +77,13 @@ def check_chain(prev, cur, what, half_dt):
 
 
 def copy_attrs(src, dst):
+    """Copy every attribute of src to dst."""
     for k, v in src.attrs.items():
         dst.attrs[k] = v
 
 
 def create_like(out, name, d, n):
+    """A dataset like d in out with n rows along time (chunks and compression kept)."""
     kw = {}
     if d.chunks:  # extendable, as cardem writes its series (a chunk may be longer than the data)
         kw["chunks"] = d.chunks
@@ -112,6 +115,7 @@ def join_series(out, files, what, spans):
 
 
 def main(argv):
+    """The command python3 -m cardem.join: exit status."""
     ap = argparse.ArgumentParser(description="join the output files of a run made in restored segments")
     ap.add_argument("segments", nargs="+", metavar="SEG.h5", help="the segments' outputs, in time order")
     ap.add_argument("-o", "--output", required=True, help="the joined file")

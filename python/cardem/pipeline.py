@@ -15,6 +15,7 @@ from ._h5 import attr as _attr
 
 
 def load_pipeline(path):
+    """The pipeline file at path as a YAML tree (dict)."""
     try:
         with open(path) as fh:
             text = fh.read()
@@ -24,6 +25,7 @@ def load_pipeline(path):
 
 
 def parse_pipeline_text(text, name):
+    """Pipeline text as a YAML tree; name is used in messages."""
     try:
         tree = yaml.safe_load(text)
     except yaml.YAMLError as e:
@@ -93,6 +95,7 @@ def stimulus_pulses(s):
 
 
 def find_stimulus(tree, name, path):
+    """(index, stimulus dict) of the stimulus named name in the tree."""
     stims = tree.get("stimuli") or []
     for i, s in enumerate(stims):
         if isinstance(s, dict) and s.get("name") == name:

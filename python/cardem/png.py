@@ -68,6 +68,7 @@ def displaced(T, sx, sy, magnify):
 
 
 def panel_size(T, width_in=2.6, max_h_in=6.5):
+    """(width, height) in inches of one tissue panel, the tissue's aspect kept."""
     w = T["nx"] * T["W"]
     h = T["ny"] * T["L"] + T["L"]
     asp = h / w
@@ -76,6 +77,7 @@ def panel_size(T, width_in=2.6, max_h_in=6.5):
 
 
 def draw(ax, T, mesh, values, **kw):
+    """Draw per-cell values on the mesh (mm) into ax; returns the QuadMesh."""
     X, Y, colours = mesh
     m = ax.pcolormesh(X, Y, colours(values), shading="flat", antialiased=False, edgecolors="none",
                       rasterized=True, **kw)
@@ -112,6 +114,7 @@ def pick_snapshots(times, want, every, path):
 
 
 def parse_times(text):
+    """--times 'T1,T2,...' (ms) as a list of floats."""
     try:
         v = [float(s) for s in text.split(",") if s.strip()]
     except ValueError:
@@ -180,6 +183,7 @@ def limits(axes, frames):
 
 
 def colour_bar(fig, m, ax, label):
+    """A colour bar beside ax with label and compact tick labels."""
     cb = fig.colorbar(m, ax=ax, label=label, shrink=0.8)
     cb.formatter.set_powerlimits((-3, 4))      # strains of 1e-4 as "1e-4" times a few, not 0.000100
     cb.update_ticks()
@@ -232,12 +236,14 @@ def figures(a):
 
 
 def cmd_field(a):
+    """png vm / png field: writes the PNG(s), prints their paths."""
     for fig, path in figures(a):
         print(save(fig, path))
     return 0
 
 
 def nice_step(span, target=12):
+    """A round isochrone step (1, 2, 2.5, 5 or 10 x 10^k ms) nearest span / target (ms)."""
     if not span > 0:
         return 1.0
     raw = span / target
@@ -246,6 +252,7 @@ def nice_step(span, target=12):
 
 
 def cmd_activation(a):
+    """png activation: the activation map with isochrones, prints its path."""
     T, A = read_tissue_activation(a.file)
     t = A["t_first_ms"]
     ok = np.isfinite(t)
@@ -307,6 +314,7 @@ def snapshot_parser(sub, name, help, vm):
 
 
 def parse(argv):
+    """The png command's options from argv."""
     ap = Parser(description=__doc__.split("\n\n")[0], formatter_class=Parser.raw, epilog=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True, parser_class=Parser)
     snapshot_parser(sub, "vm", "V snapshots at given times", vm=True)
@@ -326,6 +334,7 @@ def parse(argv):
 
 
 def main(argv):
+    """The command python3 -m cardem.png: exit status."""
     a = parse(argv)
     return cmd_activation(a) if a.cmd == "activation" else cmd_field(a)
 

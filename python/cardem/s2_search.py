@@ -175,6 +175,7 @@ def search(trial, t_min, t_max, step, tol, dt, jobs=1, full_scan=False):
 # ---- running cardem -------------------------------------------------------------
 
 def activation_path(tree, path):
+    """The --set path (stages.analysis or stages.analysis.K) of the pipeline's activation module."""
     st = (tree.get("stages") or {}).get("analysis")
     if isinstance(st, dict) and st.get("module") == "activation":
         return "stages.analysis"
@@ -206,6 +207,7 @@ class Runner:
         self.log = []
 
     def sets(self, t_s2, duration):
+        """The --set arguments of a trial with S2 at t_s2 (ms)."""
         out = []
         for s in self.a.set:
             out += ["--set", s]
@@ -215,10 +217,12 @@ class Runner:
         return out
 
     def duration(self, t_s2):
+        """End time (ms) of a trial with S2 at t_s2: S2 + the observation time."""
         d = self.a.duration if self.a.duration else t_s2 + self.a.observe
         return math.ceil(d / self.dt - 1e-9) * self.dt
 
     def cardem_run(self, extra, out, what, threads=None):
+        """Run cardem with extra arguments writing out; UserError naming what when it fails."""
         cmd = [self.cardem, "run", self.a.pipeline, "--output", out, "--quiet"] + extra
         threads = threads or self.a.threads
         if threads:
@@ -255,6 +259,7 @@ class Runner:
         return t_ck, time.monotonic() - w0
 
     def trial(self, t_s2):
+        """Class of the trial with S2 at t_s2 (ms), run and classified."""
         out = os.path.join(self.workdir, f"trial_{t_s2:g}.h5")
         extra = self.sets(t_s2, self.duration(t_s2))
         if self.restore:
@@ -300,15 +305,18 @@ RULE_ARGS = [
 
 
 def add_rule_args(ap):
+    """The classifier's rule options (DEFAULT_RULES) on parser ap."""
     for opt, key, typ, doc in RULE_ARGS:
         ap.add_argument(opt, dest=key, type=typ, default=DEFAULT_RULES[key], help=doc + " (default %(default)s)")
 
 
 def rules_of(a):
+    """The rule values of the parsed options."""
     return {key: getattr(a, key) for _, key, _, _ in RULE_ARGS}
 
 
 def main(argv):
+    """The command python3 -m cardem.s2_search: exit status."""
     ap = Parser(description=__doc__.split("\n\n")[0], formatter_class=Parser.raw, epilog=__doc__)
     ap.add_argument("pipeline", metavar="PIPELINE.yaml|OUT.h5")
     ap.add_argument("--classify", action="store_true", help="classify one finished run OUT.h5 and stop")

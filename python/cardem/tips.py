@@ -81,6 +81,7 @@ class ClassTips:
         self.j = p[:, 1].astype(np.int32)
 
     def candidates(self, v, dv, iso):
+        """Boolean mask of the candidate cells (all four classes within r) for V, dV/dt, isovalue (mV, mV/ms)."""
         c = cell_classes(v, dv, iso, self.eps)
         seen = np.left_shift(np.uint8(1), c)          # each cell sees its own class
         ci, cj = c[self.i], c[self.j]
@@ -136,6 +137,7 @@ class PhaseTips:
         self.merge = float(merge_um)
 
     def charges(self, phi):
+        """Topological charge (int8) of every 2 x 2 loop of the grid for the phase phi (rad)."""
         pa, pb, pc, pd = phi[self.a], phi[self.b], phi[self.c], phi[self.d]
         s = wrap(pb - pa) + wrap(pc - pb) + wrap(pd - pc) + wrap(pa - pd)
         return np.rint(s / TWO_PI).astype(np.int8)

@@ -116,6 +116,7 @@ def build(path, out):
 
 
 def write(path, out=None):
+    """Write the XDMF sidecar of the output at path (to out, default PATH.xmf beside it); returns (out, info)."""
     out = out or os.path.splitext(path)[0] + ".xmf"
     root, info = build(path, out)
     d = os.path.dirname(os.path.abspath(out))
@@ -132,6 +133,7 @@ def write(path, out=None):
 
 
 def main(argv):
+    """The command python3 -m cardem.xdmf: exit status."""
     ap = Parser(description=__doc__.split("\n\n")[0], formatter_class=Parser.raw, epilog=__doc__)
     ap.add_argument("file", help="cardem output (.h5)")
     ap.add_argument("-o", "--output", help="the XDMF file (default: OUT.xmf next to OUT.h5)")
