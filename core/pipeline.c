@@ -2,7 +2,6 @@
  * its schema, every value typed and range-checked, with the file, line and
  * column of the offending text in each message. */
 #include "pipeline.h"
-#include "tissue.h"
 
 #include <libgen.h>
 #include <math.h>
@@ -12,6 +11,7 @@
 #include <sys/stat.h>
 
 #include "module_loader.h"
+#include "strset.h"
 
 #ifndef CARDEM_SOURCE_PARAMS_DIR
 #define CARDEM_SOURCE_PARAMS_DIR ""
@@ -128,6 +128,8 @@ static int get_string_list(const cdm_ynode *n, const char *what, char ***out, cd
         const cdm_ynode *it = n->kind == CDM_YSEQ ? n->items[i] : n;
         const char *s;
         int rc = cdm_yscalar_string(it, what, &s, err);
+        if (!rc && n->kind != CDM_YSEQ && strchr(s, ','))
+            rc = cdm_err_at(err, CARDEM_EINVAL, it->mark, "%s: '%s' is one value; write a list: [%s]", what, s, s);
         if (rc) {
             cdm_strv_free(v);
             free(mk);
@@ -198,6 +200,10 @@ static int check_whole_steps(const cdm_ynode *map, const char *key, double ms, d
     if (ms > 0 && fabs(steps - round(steps)) > 1e-6 * fmax(1.0, steps))
         return cdm_err_at(err, CARDEM_EINVAL, cdm_ymap_get(map, key)->mark,
                           "%s.%s = %g is not a whole number of steps of dt_ms = %g", what, key, ms, dt_ms);
+    if (ms > 0 && round(steps) < 1)
+        return cdm_err_at(err, CARDEM_EINVAL, cdm_ymap_get(map, key)->mark,
+                          "%s.%s = %g ms is shorter than one step (dt_ms = %g); give a whole number of steps", what,
+                          key, ms, dt_ms);
     return 0;
 }
 
@@ -645,7 +651,20 @@ static int list_item(const cdm_ynode *m, const char *section, size_t i, const ch
     return cdm_ymap_check_keys(m, keys, n_keys, what, err);
 }
 
-static int parse_stimuli(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
+/* Refuse a name already given to an earlier item of the list (hashed: a
+ * list of n names is checked in O(n)). */
+static int unique_name(cdm_strset *names, const char *name, size_t i, cdm_mark mark, const char *what,
+                       const char *kind, cdm_err *err)
+{
+    int rc = cdm_strset_add(names, name, i, NULL);
+    if (rc < 0)
+        return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
+    if (rc == 1)
+        return cdm_err_at(err, CARDEM_EINVAL, mark, "%s: %s '%s' already exists", what, kind, name);
+    return 0;
+}
+
+static int parse_stimuli_items(cdm_pipeline *p, const cdm_ynode *n, cdm_strset *names, cdm_err *err)
 {
     static const char *const keys[] = {"name", "t_ms", "start_ms", "period_ms", "count", "duration_ms",
                                        "amplitude_nA", "population", "region"};
@@ -661,10 +680,8 @@ static int parse_stimuli(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
         s->mark = m->mark;
         if ((rc = get_string(m, "name", 1, &s->name, NULL, what, err)))
             return rc;
-        for (size_t j = 0; j + 1 < p->n_stim; j++)
-            if (strcmp(p->stim[j].name, s->name) == 0)
-                return cdm_err_at(err, CARDEM_EINVAL, m->mark, "%s: a stimulus named '%s' already exists", what,
-                                  s->name);
+        if ((rc = unique_name(names, s->name, p->n_stim - 1, m->mark, what, "a stimulus named", err)))
+            return rc;
         int single = cdm_ymap_get(m, "t_ms") != NULL;
         int periodic = cdm_ymap_get(m, "period_ms") || cdm_ymap_get(m, "start_ms") || cdm_ymap_get(m, "count");
         if (single == periodic)
@@ -706,7 +723,46 @@ static int parse_stimuli(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
     return 0;
 }
 
-static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
+int cdm_stimulus_pulse(const cdm_stimulus_spec *s, long k, double *start_ms, double *duration_ms)
+{
+    if (k < 0 || k >= s->count)
+        return 0;
+    *start_ms = s->start_ms + (double)k * s->period_ms;
+    *duration_ms = s->duration_ms;
+    return 1;
+}
+
+/* Tolerance of the stimulus schedule: it keeps a pulse of n dt exactly n
+ * steps long. */
+static double stimulus_eps_ms(double dt_ms)
+{
+    return 1e-6 * dt_ms;
+}
+
+int cdm_stimulus_on(const cdm_stimulus_spec *s, double t_ms, double dt_ms)
+{
+    /* Pulse k covers [start_k, start_k + duration) (cdm_stimulus_pulse). */
+    double eps = stimulus_eps_ms(dt_ms);
+    double rel = t_ms - s->start_ms + eps;
+    if (rel < 0)
+        return 0;
+    long k = s->period_ms > 0 ? (long)floor(rel / s->period_ms) : 0;
+    double start_ms, duration_ms;
+    if (!cdm_stimulus_pulse(s, k, &start_ms, &duration_ms))
+        return 0;
+    return t_ms - start_ms + eps < duration_ms;
+}
+
+long cdm_stimulus_pulses_before(const cdm_stimulus_spec *s, double end_ms, double dt_ms)
+{
+    double start_ms, duration_ms;
+    long n = 0;
+    while (cdm_stimulus_pulse(s, n, &start_ms, &duration_ms) && start_ms < end_ms - stimulus_eps_ms(dt_ms))
+        n++;
+    return n;
+}
+
+static int parse_probes_items(cdm_pipeline *p, const cdm_ynode *n, cdm_strset *names, cdm_err *err)
 {
     static const char *const keys[] = {"label", "cell", "fields", "states", "every_ms"};
     int rc = begin_list(n, "probes", (void **)&p->probes, sizeof *p->probes, err);
@@ -727,10 +783,8 @@ static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
         s->cell = (size_t)cell;
         if (strchr(s->label, '/'))
             return cdm_err_at(err, CARDEM_EINVAL, m->mark, "%s: label '%s' may not contain '/'", what, s->label);
-        for (size_t j = 0; j + 1 < p->n_probes; j++)
-            if (strcmp(p->probes[j].label, s->label) == 0)
-                return cdm_err_at(err, CARDEM_EINVAL, m->mark, "%s: a probe labelled '%s' already exists", what,
-                                  s->label);
+        if ((rc = unique_name(names, s->label, p->n_probes - 1, m->mark, what, "a probe labelled", err)))
+            return rc;
         const cdm_ynode *f = cdm_ymap_get(m, "fields");
         char w[200];
         snprintf(w, sizeof w, "%s.fields", what);
@@ -746,6 +800,23 @@ static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
             return rc;
     }
     return 0;
+}
+
+
+static int parse_stimuli(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
+{
+    cdm_strset names = {0};
+    int rc = parse_stimuli_items(p, n, &names, err);
+    cdm_strset_free(&names);
+    return rc;
+}
+
+static int parse_probes(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
+{
+    cdm_strset names = {0};
+    int rc = parse_probes_items(p, n, &names, err);
+    cdm_strset_free(&names);
+    return rc;
 }
 
 static int parse_output(cdm_pipeline *p, const cdm_ynode *n, cdm_err *err)
@@ -791,10 +862,11 @@ int cdm_pipeline_load(cdm_pipeline *p, const char *path, const char *const *sets
     free(tmp);
     if (!p->path || !p->dir)
         return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
-    p->text = cdm_read_text_file(path, NULL, err);
+    size_t text_len = 0;
+    p->text = cdm_read_text_file(path, &text_len, err);
     if (!p->text)
         return err->status;
-    p->root = cdm_yaml_load_string(p->text, cdm_intern(path), err);
+    p->root = cdm_yaml_load_buffer(p->text, text_len, cdm_intern(path), err);
     if (!p->root)
         return err->status;
     int rc = cdm_ynode_expect(p->root, CDM_YMAP, "a pipeline file", err);
@@ -886,158 +958,4 @@ void cdm_pipeline_free(cdm_pipeline *p)
     free(p->output.snapshot_marks);
     cdm_strv_free(p->overrides);
     memset(p, 0, sizeof *p);
-}
-
-/* ---- selectors to cell lists -------------------------------------------- */
-
-static int read_map(const cdm_pipeline *p, const cdm_selector *sel, unsigned char *mask, cdm_err *err)
-{
-    FILE *f = fopen(sel->map_file, "r");
-    if (!f)
-        return cdm_err_at(err, CARDEM_ENOTFOUND, sel->mark, "cannot open map %s", sel->map_file);
-    size_t i = 0;
-    long v;
-    int rc = 0;
-    while (fscanf(f, "%ld", &v) == 1) {
-        if (i < p->tissue.n_cells)
-            mask[i] = v == sel->map_label;
-        i++;
-    }
-    if (!feof(f))
-        rc = cdm_err_at(err, CARDEM_EINVAL, sel->mark, "map %s: entry %zu is not an integer", sel->map_file, i + 1);
-    else if (i != p->tissue.n_cells)
-        rc = cdm_err_at(err, CARDEM_EINVAL, sel->mark,
-                        "map %s has %zu entries but the tissue has %zu cells; make one label per cell", sel->map_file,
-                        i, p->tissue.n_cells);
-    fclose(f);
-    return rc;
-}
-
-typedef struct {
-    double u;
-    size_t c;
-} draw;
-
-static int cmp_draw(const void *a, const void *b)
-{
-    const draw *x = a, *y = b;
-    return x->u < y->u ? -1 : x->u > y->u ? 1 : (x->c > y->c) - (x->c < y->c);
-}
-
-/* random: {fraction, seed}: the round(fraction N) cells of the smallest
- * draws u(seed, c) of a counter-based stream (cdm_unit_uniform), so the
- * set depends on (seed, N) only and the density is exact. */
-static int random_mask(size_t N, const cdm_selector *sel, unsigned char *mask, cdm_err *err)
-{
-    size_t k = (size_t)llround(sel->random_fraction * (double)N);
-    draw *d = malloc(N * sizeof *d);
-    if (!d)
-        return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
-    for (size_t c = 0; c < N; c++)
-        d[c] = (draw){cdm_unit_uniform(sel->random_seed, c), c};
-    qsort(d, N, sizeof *d, cmp_draw);
-    for (size_t i = 0; i < k; i++)
-        mask[d[i].c] = 1;
-    free(d);
-    return 0;
-}
-
-static int fill_mask(const cdm_pipeline *p, const cdm_tissue *geo, const cdm_selector *sel, unsigned char *mask,
-                     cdm_err *err)
-{
-    const cdm_tissue_spec *t = &p->tissue;
-    size_t N = t->n_cells;
-    if (sel->all) {
-        memset(mask, 1, N);
-    } else if (sel->has_index_range) {
-        if (sel->index_range[1] > N)
-            return cdm_err_at(err, CARDEM_EINVAL, sel->mark, "index_range end %zu exceeds the %zu cells of the tissue",
-                              sel->index_range[1], N);
-        memset(mask + sel->index_range[0], 1, sel->index_range[1] - sel->index_range[0]);
-    } else if (sel->has_x || sel->has_y) {
-        size_t x0 = sel->has_x ? sel->x_range[0] : 0, x1 = sel->has_x ? sel->x_range[1] : t->cells_x;
-        size_t y0 = sel->has_y ? sel->y_range[0] : 0, y1 = sel->has_y ? sel->y_range[1] : t->cells_y;
-        if (x1 > t->cells_x || y1 > t->cells_y)
-            return cdm_err_at(err, CARDEM_EINVAL, sel->mark,
-                              "region [%zu,%zu) x [%zu,%zu) reaches outside the %zu x %zu tissue", x0, x1, y0, y1,
-                              t->cells_x, t->cells_y);
-        for (size_t y = y0; y < y1; y++)
-            memset(mask + y * t->cells_x + x0, 1, x1 - x0);
-    } else if (sel->has_x_um || sel->has_y_um) {
-        if (!geo)
-            return cdm_err_at(err, CARDEM_EINVAL, sel->mark, "x_um/y_um cannot be used here (no tissue layout)");
-        double box[4];
-        cdm_tissue_bbox(geo, box);
-        double x0 = sel->has_x_um ? sel->x_um[0] : box[0], x1 = sel->has_x_um ? sel->x_um[1] : box[1];
-        double y0 = sel->has_y_um ? sel->y_um[0] : box[2], y1 = sel->has_y_um ? sel->y_um[1] : box[3];
-        double tol = 1e-9 * fmax(box[1], box[3]);
-        if (x0 < box[0] - tol || x1 > box[1] + tol || y0 < box[2] - tol || y1 > box[3] + tol)
-            return cdm_err_at(err, CARDEM_EINVAL, sel->mark,
-                              "region x [%g, %g) y [%g, %g) um reaches outside the tissue, x [%g, %g) y [%g, %g) um; "
-                              "keep it inside",
-                              x0, x1, y0, y1, box[0], box[1], box[2], box[3]);
-        const cardem_tissue *v = cdm_tissue_view(geo);
-        for (size_t c = 0; c < N; c++)
-            if (v->x_um[c] >= x0 && v->x_um[c] < x1 && v->y_um[c] >= y0 && v->y_um[c] < y1)
-                mask[c] = 1;
-    } else if (sel->list) {
-        for (size_t i = 0; i < sel->n_list; i++) {
-            if (mask[sel->list[i]])
-                return cdm_err_at(err, CARDEM_EINVAL, sel->mark, "cell %zu is listed twice", sel->list[i]);
-            mask[sel->list[i]] = 1;
-        }
-    } else if (sel->map_file) {
-        return read_map(p, sel, mask, err);
-    } else if (sel->has_random) {
-        return random_mask(N, sel, mask, err);
-    } else if (sel->all_except) {
-        memset(mask, 1, N);
-        unsigned char *other = calloc(N, 1);
-        if (!other)
-            return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
-        for (size_t k = 0; k < sel->n_all_except; k++) {
-            size_t j = 0;
-            while (j < p->n_pops && strcmp(p->pops[j].name, sel->all_except[k]) != 0)
-                j++;
-            memset(other, 0, N);
-            int rc = fill_mask(p, geo, &p->pops[j].sel, other, err);
-            if (rc) {
-                free(other);
-                return rc;
-            }
-            for (size_t i = 0; i < N; i++)
-                if (other[i])
-                    mask[i] = 0;
-        }
-        free(other);
-    }
-    return 0;
-}
-
-int cdm_select_cells(const cdm_pipeline *p, const cdm_tissue *geo, const cdm_selector *sel, size_t **cells, size_t *n,
-                     cdm_err *err)
-{
-    size_t N = p->tissue.n_cells;
-    unsigned char *mask = calloc(N, 1);
-    if (!mask)
-        return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
-    int rc = fill_mask(p, geo, sel, mask, err);
-    size_t count = 0;
-    for (size_t i = 0; i < N; i++)
-        count += mask[i];
-    if (!rc && count == 0)
-        rc = cdm_err_at(err, CARDEM_EINVAL, sel->mark, "this selection holds no cell");
-    size_t *v = rc ? NULL : malloc(count * sizeof *v);
-    if (!rc && !v)
-        rc = cdm_errf(err, CARDEM_ENOMEM, "out of memory");
-    if (!rc) {
-        size_t k = 0;
-        for (size_t i = 0; i < N; i++)
-            if (mask[i])
-                v[k++] = i;
-        *cells = v;
-        *n = count;
-    }
-    free(mask);
-    return rc;
 }

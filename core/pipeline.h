@@ -34,7 +34,7 @@ typedef struct {
     size_t n_edges;        /**< entries of edges / 2 */
 } cdm_tissue_spec;
 
-/** A set of cells, as written (resolved by cdm_select_cells). */
+/** A set of cells, as written (resolved by cdm_select_cells, selector.h). */
 typedef struct {
     cdm_mark mark;           /**< where the selector stands */
     int all;                 /**< every cell */
@@ -152,12 +152,17 @@ int cdm_pipeline_load(cdm_pipeline *p, const char *path, const char *const *sets
 /** Free everything. */
 void cdm_pipeline_free(cdm_pipeline *p);
 
-/** Resolve a selector to a sorted list of cells. `tissue` (the laid-out
- *  tissue: cell centres and bounding box) is needed by x_um/y_um selectors
- *  and may be NULL otherwise. */
-struct cdm_tissue;
-int cdm_select_cells(const cdm_pipeline *p, const struct cdm_tissue *tissue, const cdm_selector *sel, size_t **cells,
-                     size_t *n, cdm_err *err);
+/** Pulse k (from 0) of stimulus s: it covers [*start_ms, *start_ms +
+ *  *duration_ms), start_ms + k period_ms. 1 if the stimulus has a pulse k,
+ *  0 if not (k < 0 or k >= count). The run applies the stimulus (run.c)
+ *  and the output lists its pulses (/meta/stimuli) from this one schedule. */
+int cdm_stimulus_pulse(const cdm_stimulus_spec *s, long k, double *start_ms, double *duration_ms);
+
+/** 1 if stimulus s is on at t_ms, in a run of step dt_ms: t_ms lies in a
+ *  pulse (to a tolerance that makes a pulse of n dt exactly n steps). */
+int cdm_stimulus_on(const cdm_stimulus_spec *s, double t_ms, double dt_ms);
+/** How many pulses of s start before end_ms (the same tolerance). */
+long cdm_stimulus_pulses_before(const cdm_stimulus_spec *s, double end_ms, double dt_ms);
 
 /** 1 if key of an instance mapping belongs to the core (module, params,
  *  population, every, initial_state), 0 if it is a module parameter. */

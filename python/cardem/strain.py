@@ -1,5 +1,5 @@
 """Strain fields of a run: the range of a snapshot field over the tissue
-and time (figures.py's strain-range, the four-case table's strain cells).
+and time (cardem.figures's strain-range, the four-case table's strain cells).
 Strains are dimensionless (unit "1")."""
 import numpy as np
 

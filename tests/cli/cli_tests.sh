@@ -75,6 +75,169 @@ bad_input)
   expect_bad repeated-probe-field "--set probes.0.fields:1:6: probes\[0\].fields lists 'Vm' twice" \
     run "$tmp/good.yaml" --set 'probes.0.fields=[Vm, Vm]'
   ;;
+hostile_input)
+  # Input built to hurt (docs/reliability.md): each refused quickly with a
+  # one-line error, exit 2 and no output file; none of it reaches a run.
+  write_good
+  # a NUL byte before probes: once silently truncated the pipeline
+  "$py" -c "import sys; t = open(sys.argv[1], 'rb').read(); open(sys.argv[2], 'wb').write(t.replace(b'probes:', b'#\0\nprobes:'))" \
+    "$tmp/good.yaml" "$tmp/nul.yaml"
+  expect_bad nul-byte "nul\.yaml:7:2: a NUL byte" run "$tmp/nul.yaml"
+  # a million open brackets: refused at level 65 while parsing, not after
+  "$py" -c "import sys; open(sys.argv[1], 'w').write('[' * 1000000)" "$tmp/deep.yaml"
+  expect_bad deep-nesting "deep\.yaml:1:65: nesting deeper than 64 levels.*CARDEM_YAML_MAX_DEPTH" \
+    check "$tmp/deep.yaml"
+  # ten levels of ten aliases (10^10 nodes expanded)
+  "$py" - "$tmp/laughs.yaml" <<'PY'
+import sys
+lines = ["l0: &l0 [ha]"] + ["l%d: &l%d [%s]" % (i, i, ", ".join(["*l%d" % (i - 1)] * 10)) for i in range(1, 10)]
+open(sys.argv[1], "w").write("\n".join(lines) + "\n")
+PY
+  expect_bad billion-laughs "laughs\.yaml:[0-9]+:[0-9]+: aliases expand to more than 100000 nodes.*CARDEM_YAML_MAX_ALIAS_NODES" \
+    check "$tmp/laughs.yaml"
+  # 10 million list items: the node cap, and with the cap raised out of
+  # memory under a 400 MB limit, reported as such (it once said "ok")
+  "$py" -c "import sys; open(sys.argv[1], 'w').write('a: [' + '1,' * 10000000 + '1]\n')" "$tmp/big.yaml"
+  expect_bad node-cap "big\.yaml:1:[0-9]+: more than 4194304 YAML nodes.*CARDEM_YAML_MAX_NODES" check "$tmp/big.yaml"
+  (ulimit -v 400000; CARDEM_YAML_MAX_NODES=100000000 "$cardem" check "$tmp/big.yaml" > "$tmp/stdout" 2> "$tmp/stderr")
+  rc=$?
+  [ $rc -ne 0 ] || fail "out of memory reported success: $(cat "$tmp/stdout")"
+  grep -q "out of memory while reading $tmp/big.yaml" "$tmp/stderr" || fail "out of memory: stderr '$(cat "$tmp/stderr")'"
+  echo "ok: out-of-memory: exit $rc: $(cat "$tmp/stderr")"
+  CARDEM_YAML_MAX_BYTES=100 expect_bad byte-cap "good\.yaml: larger than 100 bytes, the cap on an input file; raise it with CARDEM_YAML_MAX_BYTES=N" \
+    check "$tmp/good.yaml"
+  CARDEM_YAML_MAX_NODES=lots expect_bad bad-cap "CARDEM_YAML_MAX_NODES='lots': give a whole number above 0" \
+    check "$tmp/good.yaml"
+  # 400,000 stimuli, the last a duplicate name: found in linear time (the
+  # quadratic check took ~8 min, beyond this test's timeout); the good file is accepted
+  "$py" - "$tmp" <<'PY'
+import sys
+head = open(sys.argv[1] + "/good.yaml").read().split("stimuli:")[0] + "stimuli:\n"
+items = "".join("  - {name: s%d, t_ms: 1, duration_ms: 2, amplitude_nA: 2}\n" % i for i in range(400000))
+open(sys.argv[1] + "/many.yaml", "w").write(head + items)
+open(sys.argv[1] + "/many_dup.yaml", "w").write(head + items + "  - {name: s7, t_ms: 1, duration_ms: 2, amplitude_nA: 2}\n")
+PY
+  timeout 60 "$cardem" check "$tmp/many.yaml" > /dev/null || fail "400,000 stimuli: not checked within 60 s"
+  expect_bad many-stimuli-duplicate "many_dup\.yaml:400006:5: stimuli\[400000\]: a stimulus named 's7' already exists" \
+    check "$tmp/many_dup.yaml"
+  ;;
+run_faults)
+  # Faults found by attacking cardem (docs/reliability.md, F1, F2, F7)
+  write_good
+  f=$(variant tiny_probe 's/fields: \[Vm\]}/fields: [Vm], every_ms: 1e-9}/')
+  expect_bad probe-every-below-a-step "tiny_probe\.yaml:8:[0-9]+: probes\[0\]\.every_ms = 1e-09 ms is shorter than one step" run "$f"
+  f=$(variant tiny_snap "s|output: {file: \(.*\)}|output: {file: \1, snapshot_every_ms: 1e-9, snapshot_fields: [Vm]}|")
+  expect_bad snapshot-every-below-a-step "tiny_snap\.yaml:9:[0-9]+: output\.snapshot_every_ms = 1e-09 ms is shorter than one step" run "$f"
+  mkdir -p "$tmp/out"
+  expect_bad checkpoint-is-output "--checkpoint $tmp/out/\.\./out/run\.h5 is the output file" \
+    run "$tmp/good.yaml" --checkpoint "$tmp/out/../out/run.h5"
+  "$cardem" run "$tmp/good.yaml" --output "$tmp/first.h5" --checkpoint "$tmp/first.ckpt.h5" > /dev/null 2>&1 \
+    || fail "the good pipeline does not run"
+  expect_bad restore-is-output "--restore $tmp/first\.ckpt\.h5 is the output file" \
+    run "$tmp/good.yaml" --set time.duration_ms=40 --restore "$tmp/first.ckpt.h5" --output "$tmp/first.ckpt.h5"
+  [ -s "$tmp/first.ckpt.h5" ] || fail "restore-is-output: the checkpoint was damaged"
+  "$cardem" run "$tmp/good.yaml" --output "$tmp/first.h5" --quiet 2> "$tmp/err" || fail "second run into first.h5"
+  grep -q "^cardem: note: replacing $tmp/first\.h5 ([0-9.]* MB, written 20[0-9-]* [0-9:]*)$" "$tmp/err" \
+    || fail "an existing output replaced without a word: $(cat "$tmp/err")"
+  echo "ok: replacing-output: $(head -1 "$tmp/err")"
+  expect_bad directory-pipeline "$tmp: is a directory; give a YAML file" run "$tmp"
+  expect_bad scalar-with-commas "--set probes\.0\.fields:1:1: probes\[0\]\.fields: 'Vm, I_stim' is one value; write a list: \[Vm, I_stim\]" \
+    run "$tmp/good.yaml" --set 'probes.0.fields=Vm, I_stim'
+  # OMP_NUM_THREADS is honoured when --threads is absent, refused when malformed
+  OMP_NUM_THREADS=1 "$cardem" run "$tmp/good.yaml" --output "$tmp/omp.h5" > /dev/null 2>&1 || fail "OMP_NUM_THREADS=1 run"
+  th=$("$py" -c "import h5py, sys; print(int(h5py.File(sys.argv[1], 'r')['meta'].attrs['threads']))" "$tmp/omp.h5")
+  [ "$th" = 1 ] || fail "OMP_NUM_THREADS=1: the run used $th threads"
+  rm -rf "$tmp/out"
+  OMP_NUM_THREADS=zero "$cardem" run "$tmp/good.yaml" > "$tmp/stdout" 2> "$tmp/stderr"
+  [ $? -eq 2 ] || fail "OMP_NUM_THREADS=zero: not refused"
+  grep -q "OMP_NUM_THREADS='zero': give a whole number" "$tmp/stderr" || fail "OMP_NUM_THREADS=zero: $(cat "$tmp/stderr")"
+  [ ! -e "$tmp/out/run.h5" ] || fail "OMP_NUM_THREADS=zero: an output file was created"
+  # a damaged checkpoint: truncated, or its second half zeroed, is named damaged (not "written by another pipeline")
+  "$py" - "$tmp/first.ckpt.h5" "$tmp" <<'PY'
+import sys
+d = bytearray(open(sys.argv[1], "rb").read())
+open(sys.argv[2] + "/cut.ckpt.h5", "wb").write(d[: len(d) // 2])
+d[len(d) // 2:] = bytes(len(d) - len(d) // 2)
+open(sys.argv[2] + "/zero.ckpt.h5", "wb").write(d)
+PY
+  expect_bad truncated-checkpoint "cut\.ckpt\.h5: not an HDF5 checkpoint|cut\.ckpt\.h5: .*damaged" \
+    run "$tmp/good.yaml" --set time.duration_ms=40 --restore "$tmp/cut.ckpt.h5"
+  expect_bad zeroed-checkpoint "zero\.ckpt\.h5: .*damaged; restore from an earlier one" \
+    run "$tmp/good.yaml" --set time.duration_ms=40 --restore "$tmp/zero.ckpt.h5"
+  ;;
+crash_consistency)
+  # kill -9 at random moments: every dataset reads back whole, each probe's
+  # traces hold whole flush intervals (1,000 samples of 0.1 ms per 100 ms
+  # flush; within one interval of each other when the kill fell inside a
+  # flush), /analysis is there; a tissue with snapshots likewise.
+  cat > "$tmp/cells.yaml" <<YAML
+tissue: {layout: cells, count: 2}
+time: {duration_ms: 1000000, dt_ms: 0.02}
+stages:
+  ionic: {module: courtemanche1998}
+  analysis: {module: activation}
+stimuli:
+  - {name: pace, start_ms: 10, period_ms: 1000, count: 100000, duration_ms: 2, amplitude_nA: 2}
+probes:
+  - {label: c0, cell: 0, fields: [Vm], states: all, every_ms: 0.1}
+output: {file: $tmp/cells.h5, flush_every_ms: 100}
+YAML
+  cat > "$tmp/tissue.yaml" <<YAML
+tissue: {layout: fibres, cells_x: 60, cells_y: 40, seed: 1}
+time: {duration_ms: 100000, dt_ms: 0.02}
+stages:
+  coupling: {module: gap_junction, D_nS: 600}
+  ionic: {module: courtemanche1998}
+  mechanics: {module: static_grid}
+  analysis: {module: activation}
+stimuli:
+  - {name: pace, start_ms: 1, period_ms: 400, count: 1000, duration_ms: 2, amplitude_nA: 2, region: {y_cells: [36, 40]}}
+probes:
+  - {label: a, cell: 1230, fields: [Vm, I_gap], every_ms: 0.1}
+output: {file: $tmp/tissue.h5, flush_every_ms: 10, snapshot_every_ms: 1, snapshot_fields: [Vm]}
+YAML
+  check_h5() {
+    "$py" - "$1" "$2" <<'PY'
+import sys, h5py, numpy as np
+path, per_flush = sys.argv[1], int(sys.argv[2])
+with h5py.File(path, "r") as f:
+    names = []
+    f.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
+    for n in names:
+        try:
+            f[n][()]
+        except Exception as e:
+            sys.exit("%s: %s unreadable after kill -9: %s" % (path, n, e))
+    assert "analysis" in f and len(f["analysis"]), "%s: no /analysis after kill -9" % path
+    for label, g in f["probes"].items():
+        lens = {n: g[n].shape[0] for n in names if n.startswith("probes/%s/" % label) for n in [n[len("probes/%s/" % label):]]}
+        assert all(n % per_flush == 0 for n in lens.values()), "%s: probe %s: not whole flushes: %s" % (path, label, lens)
+        assert max(lens.values()) - min(lens.values()) <= per_flush, "%s: probe %s: %s" % (path, label, lens)
+        t = g["time_ms"][()]
+        assert t.size < 2 or np.allclose(np.diff(t), 0.1), "%s: probe %s: time axis broken" % (path, label)
+    if "fields" in f:
+        n = f["fields/time_ms"].shape[0]
+        assert abs(f["fields/Vm"].shape[0] - n) <= 10, "%s: %d snapshots, %d times" % (path, f["fields/Vm"].shape[0], n)
+    print("%d datasets whole, %s" % (len(names), {k: g["time_ms"].shape[0] for k, g in f["probes"].items()}))
+PY
+  }
+  for d in 0.4 0.9 1.3 1.8 2.6 3.5; do
+    rm -f "$tmp/cells.h5"
+    "$cardem" run "$tmp/cells.yaml" --quiet 2> /dev/null & pid=$!
+    sleep "$d"; kill -9 $pid; wait $pid 2> /dev/null
+    [ -f "$tmp/cells.h5" ] || fail "cells: no output file after ${d} s"
+    out=$(check_h5 "$tmp/cells.h5" 1000) || fail "cells, killed after $d s: $out"
+    echo "ok: cells killed after $d s: $out"
+  done
+  for d in 1.5 2.5 4; do
+    rm -f "$tmp/tissue.h5"
+    "$cardem" run "$tmp/tissue.yaml" --quiet --threads 1 2> /dev/null & pid=$!
+    sleep "$d"; kill -9 $pid; wait $pid 2> /dev/null
+    [ -f "$tmp/tissue.h5" ] || fail "tissue: no output file after ${d} s"
+    out=$(check_h5 "$tmp/tissue.h5" 100) || fail "tissue, killed after $d s: $out"
+    echo "ok: tissue killed after $d s: $out"
+  done
+  ;;
 tissue_bad_input)
   # the gap_junction conformance scene: 20 x 24 fibres, S1 to rows 18-23
   g="$src/pipelines/modules/gap_junction.yaml"
@@ -100,7 +263,7 @@ tissue_bad_input)
   expect_bad short-cell "cell_length_um = 10 is shorter than cell_width_um = 16" run "$g" "${o[@]}" --set tissue.cell_length_um=10
   ;;
 population_bad_input)
-  # issue 8 item 5: populations that do not fit the tissue or the stage, and a
+  # Populations that do not fit the tissue or the stage, and a
   # module of another ABI major; each refused with one line naming the file
   # and line (the module's path) and what to do, exit 2, no output file.
   write_good
@@ -252,6 +415,8 @@ PY
   # Module versions: another minor restores, another major is refused.
   "$cardem" run "$tmp/p.yaml" --quiet --output "$tmp/r_minor.h5" --restore "$tmp/minor.h5" 2> "$tmp/err" ||
       fail "restore of another minor version failed: $(cat "$tmp/err")"
+  grep -q "note: .*minor\.h5: ionic:courtemanche1998 was courtemanche1998 [0-9]*\.99\.7 in the checkpoint, is .* now (same major version: restored)" \
+      "$tmp/err" || fail "another minor version restored without a word: $(cat "$tmp/err")"
   "$cardem" run "$tmp/p.yaml" --output "$tmp/x.h5" --restore "$tmp/major.h5" 2> "$tmp/err"; rc=$?
   [ $rc -eq 2 ] && grep -q "ionic:courtemanche1998 was written by courtemanche1998 7.0.0, this is courtemanche1998 .* (another major version)" \
       "$tmp/err" || fail "another major version: $rc $(cat "$tmp/err")"
