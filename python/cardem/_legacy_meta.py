@@ -77,13 +77,15 @@ def population_mask(tree, name, base_dir, xy=None):
     return select_mask(tree, pops[name], base_dir, f"populations.{name}", xy)
 
 def stimulus_cells(tree, s, base_dir, xy=None):
-    """Boolean mask of the cells a stimulus s reaches (its region, population, or all)."""
+    """Boolean mask of the cells a stimulus s reaches: its region, its population, both (their
+    intersection), or all."""
     nx, ny = tissue_shape(tree)
+    m = np.ones(nx * ny, bool)
     if "region" in s:
-        return select_mask(tree, s["region"], base_dir, f"stimulus {s.get('name')}.region", xy)
-    if "population" in s:
-        return population_mask(tree, s["population"], base_dir, xy)
-    return np.ones(nx * ny, bool)
+        m &= select_mask(tree, s["region"], base_dir, f"stimulus {s.get('name')}.region", xy)
+    if "population" in s:   # with a region: the population's cells inside it, as the core does
+        m &= population_mask(tree, s["population"], base_dir, xy)
+    return m
 
 
 def stimuli(f, xy):

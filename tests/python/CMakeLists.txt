@@ -2,11 +2,15 @@
 # xdmf, join) on synthetic outputs with known answers (s2_search against a stand-in cardem, fake_cardem.py), its
 # library (io's format 2.0 metadata, biomarkers against the apd module), the install, and the guide's example.
 set(CARDEM_PYTHON /usr/bin/python3)
-foreach(t cv tissue_png s2_search meta)
+foreach(t cv tissue_png s2_search)
   add_test(NAME python_${t}
            COMMAND ${CARDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.py)
   set_tests_properties(python_${t} PROPERTIES TIMEOUT 60 LABELS "python" ENVIRONMENT "${CARDEM_TEST_ENV}")
 endforeach()
+# cardem.io's format 2.0 metadata on a synthetic file, and on a real file of the built cardem against the legacy
+# re-evaluation of its pipeline
+add_test(NAME python_meta COMMAND ${CARDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_meta.py $<TARGET_FILE:cardem>)
+set_tests_properties(python_meta PROPERTIES TIMEOUT 60 LABELS "python" ENVIRONMENT "${CARDEM_TEST_ENV}")
 # cardem.tips (spiral tips, methods A and B, linker) on analytic spirals and waves
 add_test(NAME python_tips COMMAND ${CARDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_tips.py)
 set_tests_properties(python_tips PROPERTIES TIMEOUT 120 LABELS "python" ENVIRONMENT "${CARDEM_TEST_ENV}")

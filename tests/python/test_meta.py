@@ -7,8 +7,12 @@ cell_ranges, pulse_start_ms, pulse_duration_ms), /meta/modules/STAGE:MODULE
 (dt_ms, population, cell_ranges). Checked: the cells of every group as
 index arrays, the pulses as run, the stimulated cells that cv excludes,
 s2_search's S2 cells and time, a n_cells that disagrees with the ranges
-refused in one line; and a file before 2.0 read through its pipeline."""
+refused in one line; a file before 2.0 read through its pipeline; and, given
+CARDEM, a real run with populations and a stimulus with population and
+region: its ranges and pulses equal the re-evaluation of its own pipeline."""
 import json
+import os
+import sys
 
 import h5py
 import numpy as np
@@ -115,3 +119,33 @@ with io.open_run(W + "/v1.h5") as run:
     assert np.array_equal(np.nonzero(io.stimulated_before_activation(run.h5, t_first))[0], s1)
 print("ok: format 2.0 populations, stimuli (cells, pulses), modules read from their ranges; stimulated cells, "
       "S2 cells and time from them; a wrong n_cells refused in one line; a file before 2.0 through its pipeline")
+
+# a real format 2.0 file of the built cardem (when given): its ranges and the legacy re-evaluation of its own
+# pipeline agree on every population and stimulus
+if len(sys.argv) > 1:
+    import subprocess
+    from cardem import _legacy_meta
+    src = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    out = W + "/real.h5"
+    r = subprocess.run([sys.argv[1], "run", os.path.join(src, "pipelines", "tissue", "E_small.yaml"), "--quiet",
+                        "--threads", "1", "--output", out, "--set", "stages.ionic.initial_state=~",
+                        "--set", "tissue.cells_x=10", "--set", "tissue.cells_y=40", "--set", "time.duration_ms=12",
+                        "--set", "populations={left: {x_cells: [0, 4]}, rest: {all_except: [left]}}",
+                        "--set", "stimuli=[{name: s1, start_ms: 1, period_ms: 5, count: 2, duration_ms: 2, "
+                        "amplitude_nA: 2, region: {y_cells: [32, 40]}}, {name: s2, t_ms: 6, duration_ms: 1, "
+                        "amplitude_nA: 3, population: left, region: {y_cells: [0, 10]}}]"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    with io.open_run(out) as run:
+        f = run.h5
+        assert io.format_version(f) >= (2, 0), io.format_version(f)
+        new, old = run.stimuli(), _legacy_meta.stimuli(f, io.centres(f))
+        assert sorted(new) == sorted(old) == ["s1", "s2"], (new, old)
+        for k in new:
+            assert np.array_equal(new[k]["cells"], old[k]["cells"]), k
+            assert np.array_equal(new[k]["pulse_start_ms"], old[k]["pulse_start_ms"]), k
+        assert list(new["s1"]["pulse_start_ms"]) == [1.0, 6.0] and new["s2"]["amplitude_nA"] == 3.0
+        assert new["s2"]["cells"].size == 40, new["s2"]["cells"]   # fibres 0-3 of rows 0-9
+        pn, po = run.populations(), _legacy_meta.populations(f, io.centres(f))
+        assert sorted(pn) == sorted(po) and all(np.array_equal(pn[k], po[k]) for k in pn), (pn, po)
+    print("ok: a real format 2.0 file of cardem: its ranges and pulses equal the re-evaluated pipeline's")
