@@ -116,9 +116,11 @@ int main(int argc, char **argv)
                 tlist[nt++] = atoi(tok);
     }
 
-    double *a = aligned_alloc(64, n * sizeof(double) + 64);
-    double *b = aligned_alloc(64, n * sizeof(double) + 64);
-    double *c = aligned_alloc(64, n * sizeof(double) + 64);
+    /* C11 7.22.3.1: the size must be a multiple of the alignment */
+    size_t bytes = (n * sizeof(double) + 64 + 63) / 64 * 64;
+    double *a = aligned_alloc(64, bytes);
+    double *b = aligned_alloc(64, bytes);
+    double *c = aligned_alloc(64, bytes);
     if (!a || !b || !c) {
         fprintf(stderr, "membw: cannot allocate 3 x %.1f MiB\n", array_mib);
         return 1;

@@ -16,18 +16,14 @@ import h5py
 import numpy as np
 
 from .cli import UserError, cli
+from ._h5 import open_h5
 
 BLOCK = 64  # snapshots copied at a time (a full-size Vm snapshot is 1.9 MB as float32)
 
 
 def open_segment(path):
     """A segment opened read-only; UserError unless it is a cardem output (/meta with dt_ms, n_cells)."""
-    if not os.path.exists(path):
-        raise UserError(f"{path}: no such file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise UserError(f"{path}: not an HDF5 file ({e})")
+    f = open_h5(path)
     if "meta" not in f or "dt_ms" not in f["meta"].attrs or "n_cells" not in f["meta"].attrs:
         raise UserError(f"{path}: not a cardem output (no /meta with dt_ms and n_cells)")
     return f

@@ -99,11 +99,16 @@ PY
   # memory under a 400 MB limit, reported as such (it once said "ok")
   "$py" -c "import sys; open(sys.argv[1], 'w').write('a: [' + '1,' * 10000000 + '1]\n')" "$tmp/big.yaml"
   expect_bad node-cap "big\.yaml:1:[0-9]+: more than 4194304 YAML nodes.*CARDEM_YAML_MAX_NODES" check "$tmp/big.yaml"
-  (ulimit -v 400000; CARDEM_YAML_MAX_NODES=100000000 "$cardem" check "$tmp/big.yaml" > "$tmp/stdout" 2> "$tmp/stderr")
-  rc=$?
-  [ $rc -ne 0 ] || fail "out of memory reported success: $(cat "$tmp/stdout")"
-  grep -q "out of memory while reading $tmp/big.yaml" "$tmp/stderr" || fail "out of memory: stderr '$(cat "$tmp/stderr")'"
-  echo "ok: out-of-memory: exit $rc: $(cat "$tmp/stderr")"
+  if ldd "$cardem" | grep -q libasan; then
+    # AddressSanitizer reserves terabytes of address space: no ulimit -v
+    echo "ok: out-of-memory: skipped in a sanitizer build"
+  else
+    (ulimit -v 400000; CARDEM_YAML_MAX_NODES=100000000 "$cardem" check "$tmp/big.yaml" > "$tmp/stdout" 2> "$tmp/stderr")
+    rc=$?
+    [ $rc -ne 0 ] || fail "out of memory reported success: $(cat "$tmp/stdout")"
+    grep -q "out of memory while reading $tmp/big.yaml" "$tmp/stderr" || fail "out of memory: stderr '$(cat "$tmp/stderr")'"
+    echo "ok: out-of-memory: exit $rc: $(cat "$tmp/stderr")"
+  fi
   CARDEM_YAML_MAX_BYTES=100 expect_bad byte-cap "good\.yaml: larger than 100 bytes, the cap on an input file; raise it with CARDEM_YAML_MAX_BYTES=N" \
     check "$tmp/good.yaml"
   CARDEM_YAML_MAX_NODES=lots expect_bad bad-cap "CARDEM_YAML_MAX_NODES='lots': give a whole number above 0" \
