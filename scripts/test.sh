@@ -8,6 +8,8 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bash "$root/scripts/deps.sh" --test
 bash "$root/scripts/build.sh"
+# the paced single-cell states the tissue studies start from (out/states/, ~20 s)
+[ -f "$root/out/states/colman2013_control_sac.h5" ] || (cd "$root" && bash scripts/make-initial-states.sh > /dev/null)
 if [ "${1:-}" = --sanitize ]; then
   shift
   cmake -S "$root" -B "$root/build-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCARDEM_WERROR=ON \
