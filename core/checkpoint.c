@@ -109,6 +109,15 @@ static int read_array(hid_t g, const char *name, double *v, size_t n, const char
     return rc;
 }
 
+/* A string read from a checkpoint made fit for a one-line message, whatever
+ * the file holds (non-printable bytes become '?'). */
+static void printable(char *s)
+{
+    for (; *s; s++)
+        if ((unsigned char)*s < 0x20 || (unsigned char)*s > 0x7e)
+            *s = '?';
+}
+
 /* The major number of a "MAJOR.MINOR.PATCH" module version (-1 if it has none). */
 static long version_major(const char *v)
 {
@@ -144,9 +153,7 @@ int cdm_checkpoint_read(cdm_sim *sim, const char *path, cdm_err *err)
     cdm_h5_get_double(root, "dt_ms", &dt);
     cdm_h5_get_double(root, "n_cells", &ncells);
     if (strcmp(fmt, CKPT_FORMAT) != 0) {
-        for (char *c = fmt; *c; c++) /* the message is one printable line, whatever the file holds */
-            if ((unsigned char)*c < 0x20 || (unsigned char)*c > 0x7e)
-                *c = '?';
+        printable(fmt);
         rc = cdm_errf(err, CARDEM_ESTATE, "%s: not a cardem checkpoint (format '%s')", path, fmt);
     }
     else if (major != CARDEM_ABI_MAJOR)
@@ -195,6 +202,9 @@ int cdm_checkpoint_read(cdm_sim *sim, const char *path, cdm_err *err)
             cdm_h5_get_string(g, "module", mname, sizeof mname);
             cdm_h5_get_string(g, "version", vname, sizeof vname);
             cdm_h5_get_double(g, "n_states", &ns);
+            printable(iname);
+            printable(mname);
+            printable(vname);
             if (strcmp(mname, in->mod.desc->name) != 0 || strcmp(iname, in->name) != 0)
                 rc = cdm_errf(err, CARDEM_ESTATE, "%s: instance %zu is %s in the checkpoint but %s here", path, k,
                               iname, in->name);

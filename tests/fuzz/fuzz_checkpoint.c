@@ -221,6 +221,10 @@ static void contract(int rc, const cdm_err *err, const char *where)
 {
     if ((rc != 0) != (err->status != 0) || (rc != 0 && (err->status != rc || err->msg[0] == '\0')))
         die(where, err->msg[0] ? err->msg : "refused without a message, or a message on success");
+    /* a message quotes what the file holds: it stays one printable line */
+    for (const unsigned char *c = (const unsigned char *)err->msg; *c; c++)
+        if (*c < 0x20 || *c >= 0x7f)
+            die(where, "a message with a byte that is not printable ASCII");
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
