@@ -99,7 +99,8 @@ PY
   # memory under a 400 MB limit, reported as such (it once said "ok")
   "$py" -c "import sys; open(sys.argv[1], 'w').write('a: [' + '1,' * 10000000 + '1]\n')" "$tmp/big.yaml"
   expect_bad node-cap "big\.yaml:1:[0-9]+: more than 4194304 YAML nodes.*CARDEM_YAML_MAX_NODES" check "$tmp/big.yaml"
-  if ldd "$cardem" | grep -q libasan; then
+  case "$(ldd "$cardem")" in *libasan*) asan=1 ;; *) asan=0 ;; esac  # (grep -q under pipefail: SIGPIPE)
+  if [ $asan = 1 ]; then
     # AddressSanitizer reserves terabytes of address space: no ulimit -v
     echo "ok: out-of-memory: skipped in a sanitizer build"
   else
