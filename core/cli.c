@@ -35,6 +35,8 @@ static const char usage[] =
     "  --restore FILE          start from a checkpoint written by the same pipeline\n"
     "  --quiet                 no progress line\n"
     "  --verbose               module debug messages\n"
+    "  --check-every-step      look for NaN and infinity in every field and state after every step\n"
+    "                          (default: at every flush; docs/reliability.md)\n"
     "  --predict-ms MS         check: run the first MS of the pipeline (output to a scratch file,\n"
     "                          deleted) and print the whole run's projected wall time\n";
 
@@ -152,6 +154,7 @@ static int parse_args(int argc, char **argv, cli_args *a)
                                          {"restore", required_argument, 0, 'r'},
                                          {"quiet", no_argument, 0, 'q'},
                                          {"verbose", no_argument, 0, 'v'},
+                                         {"check-every-step", no_argument, 0, 'k'},
                                          {"predict-ms", required_argument, 0, 'p'},
                                          {"help", no_argument, 0, 'h'},
                                          {0, 0, 0, 0}};
@@ -195,6 +198,9 @@ static int parse_args(int argc, char **argv, cli_args *a)
             break;
         case 'v':
             a->ro.verbose = 1;
+            break;
+        case 'k':
+            a->ro.check_every_step = 1;
             break;
         case 'p':
             a->ro.predict_ms = strtod(optarg, &end);

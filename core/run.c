@@ -83,16 +83,35 @@ static int sample(cdm_sim *sim, double t_ms)
     return rc;
 }
 
-/* A NaN anywhere means the run is lost: say where, and what to try. */
+/* A NaN or an infinity in a state of a physical stage or in a field means
+ * the run is lost: say where (the module, the state or field, the cell,
+ * the time), and what to try. The states first: they name the module that
+ * went wrong, where a field may only carry it on. */
 static int check_finite(cdm_sim *sim, double t_ms, cdm_err *err)
 {
+    for (size_t k = 0; k < sim->n_inst; k++) {
+        const cdm_instance *in = &sim->inst[k];
+        if (in->mod.desc->stage == CARDEM_STAGE_ANALYSIS)
+            continue; /* observations, NaN until they observe (a cell not yet activated) */
+        for (size_t a = 0; a < in->n_states; a++) {
+            const cardem_state_array *sa = &in->states[a];
+            for (size_t i = 0; i < sa->length; i++)
+                if (!isfinite(sa->data[i])) {
+                    size_t cell = sa->per_cell && i < in->n_cells ? in->cells[i] : i;
+                    return cdm_errf(err, CARDEM_ENUMERIC,
+                                    "%s: state '%s' became %g at %s %zu by t = %g ms; the run is unstable: reduce "
+                                    "time.dt_ms or check the parameters (the output holds the run so far)",
+                                    in->name, sa->name, sa->data[i], sa->per_cell ? "cell" : "index", cell, t_ms);
+                }
+        }
+    }
     for (size_t f = 0; f < sim->n_fields; f++) {
         const double *v = sim->fields[f].data;
         for (size_t i = 0; i < sim->n_cells; i++)
             if (!isfinite(v[i]))
                 return cdm_errf(err, CARDEM_ENUMERIC,
                                 "field '%s' (written by %s) became %g at cell %zu by t = %g ms; the run is unstable: "
-                                "reduce time.dt_ms or check the parameters",
+                                "reduce time.dt_ms or check the parameters (the output holds the run so far)",
                                 sim->fields[f].name, sim->fields[f].writer_desc ? sim->fields[f].writer_desc : "?",
                                 v[i], i, t_ms);
     }
@@ -210,8 +229,10 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
         if (sim->out && (rc = sample(sim, tn)))
             cdm_errf(err, rc, "%s: %s while writing output", sim->output_path, cdm_strerror(rc));
         int last_step = sim->step == end_step;
-        if (!rc && (sim->step % flush_every == 0 || last_step)) {
+        int flush_now = sim->step % flush_every == 0 || last_step;
+        if (!rc && (flush_now || sim->opt.check_every_step))
             rc = check_finite(sim, tn, err);
+        if (!rc && flush_now) {
             /* the analysis results as they stand go with every flush, so a
              * killed run keeps them too */
             if (!rc && sim->out && (rc = cdm_output_analysis(sim)))

@@ -254,6 +254,47 @@ PY
     echo "ok: tissue killed after $d s: $out"
   done
   ;;
+numeric_faults)
+  # A module parameter set that blows up (test_passive: explicit Euler with
+  # dt g/C = 2e7): the NaN or infinity is named with its module, state, cell
+  # and time; at the first flush by default, within one step with
+  # --check-every-step; the output up to it stays readable.
+  mods="$(dirname "$cardem")/../tests/modules"
+  cat > "$tmp/blow.yaml" <<YAML
+tissue: {layout: cells, count: 3}
+time: {duration_ms: 500, dt_ms: 0.02}
+stages:
+  ionic: {module: test_passive, g_m_nS: 1e6, Cm_pF: 1e-3, E_mV: 1}
+stimuli:
+  - {name: s1, t_ms: 1, duration_ms: 2, amplitude_nA: 2}
+probes:
+  - {label: c0, cell: 0, fields: [Vm], states: all}
+output: {file: $tmp/blow.h5}
+YAML
+  for mode in flush step; do
+    extra=(); [ $mode = step ] && extra=(--check-every-step)
+    "$cardem" run "$tmp/blow.yaml" --module-path "$mods" --quiet "${extra[@]}" 2> "$tmp/err"; rc=$?
+    [ $rc -eq 1 ] || fail "$mode: exit $rc, expected 1: $(cat "$tmp/err")"
+    msg=$(grep "error:" "$tmp/err")
+    echo "$msg" | grep -Eq "ionic:test_passive: state 'V' became -?(nan|inf) at cell 0 by t = [0-9.]+ ms; the run is unstable" \
+      || fail "$mode: $msg"
+    t=$(echo "$msg" | sed -n 's/.* by t = \([0-9.]*\) ms.*/\1/p')
+    "$py" - "$tmp/blow.h5" "$t" "$mode" <<'PY' || fail "$mode: the output does not hold the run up to the fault"
+import sys, h5py, numpy as np
+path, t, mode = sys.argv[1], float(sys.argv[2]), sys.argv[3]
+with h5py.File(path, "r") as f:
+    time, v = f["probes/c0/time_ms"][()], f["probes/c0/ionic/V"][()]
+assert abs(time[-1] - t) < 1e-9, (time[-1], t)
+first_bad = np.flatnonzero(~np.isfinite(v))[0]
+if mode == "flush":
+    assert t == 100.0, t                   # the first flush
+else:
+    assert first_bad == v.size - 1, (first_bad, v.size)  # caught on the step it happened
+print(mode, "caught at", t, "ms; first non-finite sample at", time[first_bad], "ms")
+PY
+    echo "ok: $mode: $msg"
+  done
+  ;;
 tissue_bad_input)
   # the gap_junction conformance scene: 20 x 24 fibres, S1 to rows 18-23
   g="$src/pipelines/modules/gap_junction.yaml"
