@@ -18,9 +18,9 @@ import re
 import statistics
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_report import kv  # noqa: E402
-from tissue_report import run_log as tissue_run_log  # noqa: E402
+# bench_report sits beside this script: Python puts a script's directory first on sys.path
+from bench_report import kv
+from tissue_report import run_log as tissue_run_log
 
 B_BOND, B_PARTICLE, B_BODY = 40, 44, 193  # explicit, fused pass: rec (24 B per bond) stays zero pages
 MODULE_PER_CELL = 24 + 1 + 4 + 16  # + 4 B per neighbour

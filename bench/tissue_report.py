@@ -14,8 +14,8 @@ import re
 import statistics
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_report import cardem, kv  # noqa: E402
+# bench_report sits beside this script: Python puts a script's directory first on sys.path
+from bench_report import cardem, kv
 
 B_IONIC = 392          # colman2013: 21 states r+w 336, I_stim/I_gap/I_sac 24, Vm/Cai/dVdt 24, cells[k] 8
 B_ACT = 32             # activation: cells[k] 8, Vm 8, V_prev r+w 16

@@ -19,7 +19,7 @@ add_test(NAME rice2008_simd_threads
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_rice2008_simd_threads.py
           $<TARGET_FILE:cardem> ${CMAKE_BINARY_DIR}/tests/modules ${CMAKE_CURRENT_BINARY_DIR}/work_simd_threads)
 set_tests_properties(rice2008_simd_threads PROPERTIES LABELS "myofilament" TIMEOUT 300
-  ENVIRONMENT "${CARDEM_TEST_ENV}")
+  ENVIRONMENT "OMP_WAIT_POLICY=passive;PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python:${PROJECT_SOURCE_DIR}/tests/coupling")
 
 # The refit command recovers a known parameter set from model data.
 add_test(NAME rice2008_refit COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/refit_test.sh

@@ -19,8 +19,7 @@ import sys
 import h5py
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "coupling"))
-from coupling_util import run_pipeline  # noqa: E402
+from coupling_util import run_pipeline  # tests/coupling, on PYTHONPATH (tests/myofilament/CMakeLists.txt)
 
 cardem, modpath, work = sys.argv[1:4]
 os.makedirs(work, exist_ok=True)
