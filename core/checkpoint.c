@@ -79,13 +79,19 @@ int cdm_checkpoint_write(cdm_sim *sim, const char *path, cdm_err *err)
     return 0;
 }
 
+/* What a read that HDF5 refuses inside a checkpoint means to the user. */
+static int damaged(const char *path, const char *what, const char *name, cdm_err *err)
+{
+    return cdm_errf(err, CARDEM_ESTATE, "%s: %s '%s' cannot be read: the checkpoint is damaged; restore from an "
+                    "earlier one", path, what, name);
+}
+
 static int read_array(hid_t g, const char *name, double *v, size_t n, const char *path, const char *what,
                       cdm_err *err)
 {
     htri_t there = H5Lexists(g, name, H5P_DEFAULT);
     if (there < 0)
-        return cdm_errf(err, CARDEM_ESTATE, "%s: %s '%s' cannot be read: the checkpoint is damaged; restore from an "
-                        "earlier one", path, what, name);
+        return damaged(path, what, name, err);
     if (there == 0)
         return cdm_errf(err, CARDEM_ESTATE, "%s: checkpoint has no %s '%s'; it was written by another pipeline", path,
                         what, name);
@@ -96,14 +102,12 @@ static int read_array(hid_t g, const char *name, double *v, size_t n, const char
         H5Sclose(s);
     int rc = 0;
     if (have < 0)
-        rc = cdm_errf(err, CARDEM_ESTATE, "%s: %s '%s' cannot be read: the checkpoint is damaged; restore from an "
-                      "earlier one", path, what, name);
+        rc = damaged(path, what, name, err);
     else if (have != (hssize_t)n)
         rc = cdm_errf(err, CARDEM_ESTATE, "%s: %s '%s' has %lld values in the checkpoint, %zu here", path, what, name,
                       (long long)have, n);
     else if (H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) < 0)
-        rc = cdm_errf(err, CARDEM_ESTATE, "%s: %s '%s' cannot be read: the checkpoint is damaged; restore from an "
-                      "earlier one", path, what, name);
+        rc = damaged(path, what, name, err);
     if (d >= 0)
         H5Dclose(d);
     return rc;

@@ -232,12 +232,12 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
         int flush_now = sim->step % flush_every == 0 || last_step;
         if (!rc && (flush_now || sim->opt.check_every_step))
             rc = check_finite(sim, tn, err);
-        if (!rc && flush_now) {
+        if (!rc && flush_now && sim->out) {
             /* the analysis results as they stand go with every flush, so a
-             * killed run keeps them too */
-            if (!rc && sim->out && (rc = cdm_output_analysis(sim)))
+             * killed run keeps them too (the run's end writes its last) */
+            if (!last_step && (rc = cdm_output_analysis(sim)))
                 cdm_errf(err, rc, "%s: %s while writing the analysis results", sim->output_path, cdm_strerror(rc));
-            if (!rc && sim->out)
+            if (!rc)
                 rc = cdm_output_flush(sim->out, err);
         }
         if (!rc && ckpt_every && sim->step % ckpt_every == 0) {

@@ -462,7 +462,7 @@ static int same_file(const char *a, const char *b)
  * one given twice would be destroyed by the other's writer. */
 static int distinct_files(cdm_sim *sim, cdm_err *err)
 {
-    const char *o = sim->opt.output_file ? sim->opt.output_file : sim->p->output.file;
+    const char *o = sim->output_path;
     const char *c = sim->opt.checkpoint_file, *r = sim->opt.restore_file;
     if (o && c && same_file(o, c))
         return cdm_errf(err, CARDEM_EINVAL, "--checkpoint %s is the output file; give the checkpoint its own file "
@@ -487,7 +487,7 @@ static int checkpoint_options(cdm_sim *sim, cdm_err *err)
         return cdm_errf(err, CARDEM_EINVAL, "--checkpoint-every %g is not a whole number of steps of dt_ms = %g",
                         every, dt);
     if (!sim->opt.checkpoint_file) {
-        const char *o = sim->opt.output_file ? sim->opt.output_file : sim->p->output.file;
+        const char *o = sim->output_path;
         size_t len = strlen(o ? o : "cardem") + 16;
         if (!(sim->checkpoint_path = malloc(len)))
             return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
@@ -601,12 +601,13 @@ int cdm_sim_build(cdm_sim **out, cdm_pipeline *p, const cdm_modpath *mp, const c
         rc = check_probes(sim, err);
     if (!rc && opt->restore_file)
         rc = cdm_checkpoint_read(sim, opt->restore_file, err);
-    if (!rc)
-        rc = checkpoint_options(sim, err);
     if (!rc) {
         const char *o = opt->output_file ? opt->output_file : p->output.file;
-        sim->output_path = o ? strdup(o) : NULL;
+        if (o && !(sim->output_path = strdup(o)))
+            rc = cdm_errf(err, CARDEM_ENOMEM, "out of memory");
     }
+    if (!rc)
+        rc = checkpoint_options(sim, err);
     return rc;
 }
 
