@@ -35,8 +35,8 @@ static const char usage[] =
     "  --restore FILE          start from a checkpoint written by the same pipeline\n"
     "  --quiet                 no progress line\n"
     "  --verbose               module debug messages\n"
-    "  --check-every-step      look for NaN and infinity in every field and state after every step\n"
-    "                          (default: at every flush; docs/reliability.md)\n"
+    "  --check-every-step      look for NaN, infinity and states outside their physical range\n"
+    "                          after every step (default: at every flush; docs/reliability.md)\n"
     "  --predict-ms MS         check: run the first MS of the pipeline (output to a scratch file,\n"
     "                          deleted) and print the whole run's projected wall time\n";
 

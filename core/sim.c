@@ -501,6 +501,28 @@ static int checkpoint_options(cdm_sim *sim, cdm_err *err)
 
 /* Threads: --threads, else OMP_NUM_THREADS (its first number: OpenMP 5.2,
  * section 21.1.2, allows a list per nesting level), else every core. */
+/* The physical range of each published state (ABI 1.4 state_range; none
+ * for older modules), checked with the NaNs in run.c. A range the module
+ * gets wrong (min > max, NaN) is the module's fault, named at build time. */
+static int state_ranges(cdm_instance *in, cdm_err *err)
+{
+    const cardem_module_desc *d = in->mod.desc;
+    in->state_range = malloc((2 * in->n_states + 1) * sizeof *in->state_range);
+    if (!in->state_range)
+        return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
+    for (size_t a = 0; a < in->n_states; a++) {
+        double lo = -INFINITY, hi = INFINITY;
+        if (d->abi_minor < 4 || !d->state_range || !d->state_range(in->inst, a, &lo, &hi))
+            lo = -INFINITY, hi = INFINITY;
+        else if (!(lo <= hi))
+            return cdm_errf(err, CARDEM_EABI, "module '%s' gives state '%s' the range [%g, %g]; fix its state_range",
+                            d->name, in->states[a].name, lo, hi);
+        in->state_range[2 * a] = lo;
+        in->state_range[2 * a + 1] = hi;
+    }
+    return 0;
+}
+
 static int thread_count(const cdm_run_options *opt, int *threads, cdm_err *err)
 {
     *threads = opt->threads > 0 ? opt->threads : omp_get_num_procs();
@@ -577,6 +599,8 @@ int cdm_sim_build(cdm_sim **out, cdm_pipeline *p, const cdm_modpath *mp, const c
             else
                 in->mod.desc->ops.states(in->inst, in->states);
         }
+        if (!rc)
+            rc = state_ranges(in, err);
     }
     /* init writes each instance's initial fields; the modules that read
      * other stages' values to set up (coupling: Vm, Cm; analysis: Vm) go
@@ -601,6 +625,8 @@ int cdm_sim_build(cdm_sim **out, cdm_pipeline *p, const cdm_modpath *mp, const c
         rc = check_probes(sim, err);
     if (!rc && opt->restore_file)
         rc = cdm_checkpoint_read(sim, opt->restore_file, err);
+    if (!rc)
+        rc = cdm_sim_check_states(sim, (double)sim->step * p->dt_ms, 1, err);
     if (!rc) {
         const char *o = opt->output_file ? opt->output_file : p->output.file;
         if (o && !(sim->output_path = strdup(o)))
@@ -628,6 +654,7 @@ void cdm_sim_free(cdm_sim *sim)
         free(in->field_ids);
         free(in->field_writers);
         free(in->states);
+        free(in->state_range);
     }
     free(sim->inst);
     for (size_t f = 0; f < sim->n_fields; f++) {

@@ -39,6 +39,7 @@ struct cdm_instance {
     void *inst;                     /**< module instance */
     cardem_state_array *states;     /**< published state arrays */
     size_t n_states;                /**< entries */
+    double *state_range;            /**< [2 n_states] physical range (min, max) of each; +-INFINITY unbounded */
     double step_wall_s;             /**< wall time spent in its step op this run */
     int in_step;                    /**< inside its step op (host->cost is allowed) */
     double cost_once_s;             /**< host->cost: once-only work in step_wall_s */
@@ -124,6 +125,11 @@ size_t cdm_sim_local_index(const cdm_instance *in, size_t cell);
 int cdm_checkpoint_write(cdm_sim *sim, const char *path, cdm_err *err);
 /** Give an instance the state named by its spec's initial_state. */
 int cdm_initial_state_apply(cdm_instance *in, cdm_err *err);
+/** NaN, infinity or a physical-range violation in any state of a physical
+ *  stage or any field: CARDEM_ENUMERIC naming module, state, cell and time;
+ *  at_start (the state the run starts from): CARDEM_ESTATE naming the file
+ *  it came from. 0 when all is well. */
+int cdm_sim_check_states(cdm_sim *sim, double t_ms, int at_start, cdm_err *err);
 /** Restore fields, module states and the step counter from path. */
 int cdm_checkpoint_read(cdm_sim *sim, const char *path, cdm_err *err);
 

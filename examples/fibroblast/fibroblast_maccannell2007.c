@@ -295,6 +295,18 @@ static size_t fb_states(void *inst, cardem_state_array *out)
     return N_STATES;
 }
 
+/* The gates r and s are fractions of channels, [0, 1]; V has no range
+ * (ABI 1.4: the core checks the ranges where it checks for NaN). */
+static int fb_state_range(void *inst, size_t a, double *min_value, double *max_value)
+{
+    (void)inst;
+    if (a == S_V)
+        return 0;
+    *min_value = 0.0;
+    *max_value = 1.0;
+    return 1;
+}
+
 static int fb_restored(void *inst)
 {
     return fb_init(inst); /* republish Vm and Cm from the restored V */
@@ -314,6 +326,7 @@ static const cardem_module_desc fb_desc = {
     .n_fields = CARDEM_COUNT(fields),
     .ops = {.create = fb_create, .init = fb_init, .step = fb_step, .states = fb_states,
             .restored = fb_restored, .destroy = fb_destroy},
+    .state_range = fb_state_range,
 };
 
 CARDEM_MODULE_DEFINE(fb_desc)

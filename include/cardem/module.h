@@ -15,7 +15,8 @@
  * History: 1.0 first ABI; 1.1 adds the tissue geometry (cardem_tissue),
  * the neighbour graph (cardem_graph) and the host functions tissue, graph
  * and publish_graph; 1.2 adds field_writers (does a peer supply an optional
- * read?).
+ * read?); 1.3 adds host->cost; 1.4 adds the descriptor's state_range (the
+ * physical range of each published state, checked by the core).
  */
 #ifndef CARDEM_MODULE_H
 #define CARDEM_MODULE_H
@@ -30,7 +31,7 @@ extern "C" {
 /** ABI major version: a change breaks every existing module. */
 #define CARDEM_ABI_MAJOR 1
 /** ABI minor version: additions that older modules do not see. */
-#define CARDEM_ABI_MINOR 3
+#define CARDEM_ABI_MINOR 4
 
 /** Name of the one symbol a module shared object exports. */
 #define CARDEM_MODULE_SYMBOL "cardem_module_descriptor"
@@ -141,6 +142,19 @@ typedef struct {
     size_t length;      /**< number of doubles (usually the population size) */
     int per_cell;       /**< 1: data[k] belongs to population cell k */
 } cardem_state_array;
+
+/**
+ * The physical range of state array `a` of an instance, numbered as
+ * states() fills them (ABI 1.4): set *min_value and *max_value (inclusive;
+ * -INFINITY / INFINITY where a side is unbounded) and return 1, or return 0
+ * when the state has no range. A gate is a fraction of channels: [0, 1]; a
+ * concentration cannot be negative: [0, INFINITY). The core checks every
+ * bounded state wherever it checks for NaN (each flush, or each step with
+ * `cardem run --check-every-step`) and stops the run naming the module,
+ * state, cell, value and time when one lies beyond a bound by more than
+ * 1e-9 (1 + |bound|) (round-off of an exact scheme stays far inside that).
+ */
+typedef int (*cardem_state_range_fn)(void *inst, size_t a, double *min_value, double *max_value);
 
 /* ------------------------------------------------------------------ */
 /* Tissue geometry and the neighbour graph (ABI 1.1)                   */
@@ -341,7 +355,8 @@ typedef struct cardem_module_desc {
     const cardem_field_decl *fields;    /**< field table */
     size_t n_fields;                    /**< entries in fields */
     cardem_module_ops ops;              /**< operations */
-    void *reserved[4];                  /**< zero; room to grow in a minor */
+    cardem_state_range_fn state_range;  /**< ABI 1.4; may be NULL (no ranges) */
+    void *reserved[3];                  /**< zero; room to grow in a minor */
 } cardem_module_desc;
 
 /** Signature of the exported descriptor function. */

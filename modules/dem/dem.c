@@ -1011,7 +1011,7 @@ static size_t dem_states(void *inst, cardem_state_array *out)
         {"fx", "pN", s->fx},       {"fy", "pN", s->fy},       {"torque", "pN um", s->torque},
         {"L", "um", m->L_cur},     {"r", "um", m->r_cur},
     };
-    size_t nbody = sizeof body / sizeof body[0], k = 0;
+    size_t nbody = sizeof body / sizeof body[0], k = 0; /* dem_state_range numbers them too */
     for (size_t i = 0; i < nbody; i++, k++)
         if (out)
             out[k] = (cardem_state_array){body[i].name, body[i].unit, body[i].data, m->n, 1};
@@ -1029,6 +1029,26 @@ static size_t dem_states(void *inst, cardem_state_array *out)
         k += 2;
     }
     return k;
+}
+
+/* Physical ranges (ABI 1.4), numbered as dem_states: the clump length L
+ * and disc radius r are positive (a clump is never turned inside out) and
+ * a bond is broken or not; poses, velocities, forces are unbounded. */
+static int dem_state_range(void *inst, size_t a, double *min_value, double *max_value)
+{
+    const dem_inst *m = inst;
+    const size_t i_L = 9, i_r = 10, i_broken = 11 + (m->imp ? 3 : 0) + 1;
+    if (a == i_L || a == i_r) {
+        *min_value = 0.0;
+        *max_value = INFINITY;
+        return 1;
+    }
+    if (m->nb && a == i_broken) {
+        *min_value = 0.0;
+        *max_value = 1.0;
+        return 1;
+    }
+    return 0;
 }
 
 /* After a restore: bond flags into the kernel, shapes from the lengths,
@@ -1080,6 +1100,7 @@ static const cardem_module_desc dem_desc = {
             .states = dem_states,
             .restored = dem_restored,
             .destroy = dem_destroy},
+    .state_range = dem_state_range,
 };
 
 CARDEM_MODULE_DEFINE(dem_desc)

@@ -290,7 +290,8 @@ static const cardem_module_desc colman_desc = {
     .fields = crn_family_fields,
     .n_fields = CARDEM_COUNT(crn_family_fields),
     .ops = CRN_FAMILY_OPS(colman_create),
-    .reserved = {NULL, NULL, NULL, NULL},
+    .state_range = crn_family_state_range,
+    .reserved = {NULL, NULL, NULL},
 };
 
 CARDEM_MODULE_DEFINE(colman_desc)

@@ -459,6 +459,22 @@ size_t crn_family_states(void *inst, cardem_state_array *out)
     return n_states;
 }
 
+int crn_family_state_range(void *inst, size_t a, double *min_value, double *max_value)
+{
+    (void)inst;
+    if (a >= CRN1998_FIRST_GATE && a <= CRN1998_LAST_GATE) {
+        *min_value = 0.0;
+        *max_value = 1.0;
+        return 1;
+    }
+    if (a > CRN1998_LAST_GATE && a < CRN1998_N_STATES) {
+        *min_value = 0.0;
+        *max_value = INFINITY;
+        return 1;
+    }
+    return 0;
+}
+
 int crn_family_restored(void *inst)
 {
     /* Binding is idempotent, so rebuilding after a restore is init again. */

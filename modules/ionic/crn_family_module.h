@@ -139,6 +139,9 @@ int crn_family_step(void *inst, double t_ms, double dt_ms);
 /** states: the 21 model states (names for the setup's Ito/IKur form), then
  *  "dVdt" when published. */
 size_t crn_family_states(void *inst, cardem_state_array *out);
+/** state_range (ABI 1.4): gates in [0, 1] (fractions of channels),
+ *  concentrations in [0, inf) mM; V (checked by step) and dVdt unbounded. */
+int crn_family_state_range(void *inst, size_t a, double *min_value, double *max_value);
 /** restored: rebind and republish Vm and Cai. */
 int crn_family_restored(void *inst);
 /** destroy: free the instance. */

@@ -340,6 +340,26 @@ static size_t rice_states(void *inst, cardem_state_array *out)
     return RICE2008_N_STATES + 2;
 }
 
+/* Physical ranges (ABI 1.4): SL within the model's [SLmin, SLmax] (eq. 50,
+ * where its overlap geometry is defined); the troponin fractions, RU
+ * fractions and XB occupancies (eqs. 4-28) in [0, 1]; the release latch
+ * 0/1; intf, the XB distortions and J_TRPN unbounded. */
+static int rice_state_range(void *inst, size_t a, double *min_value, double *max_value)
+{
+    const rice_instance *in = inst;
+    if (a == RICE2008_SL) {
+        *min_value = in->p.v[RICE2008_P_SLMIN];
+        *max_value = in->p.v[RICE2008_P_SLMAX];
+        return 1;
+    }
+    if ((a >= RICE2008_TRPNCAL && a <= RICE2008_XBPOSTR) || a == RICE2008_N_STATES) {
+        *min_value = 0.0;
+        *max_value = 1.0;
+        return 1;
+    }
+    return 0;
+}
+
 static const cardem_module_desc rice_desc = {
     .abi_major = CARDEM_ABI_MAJOR,
     .abi_minor = CARDEM_ABI_MINOR,
@@ -361,7 +381,8 @@ static const cardem_module_desc rice_desc = {
         .restored = rice_init,
         .destroy = rice_destroy,
     },
-    .reserved = {NULL, NULL, NULL, NULL},
+    .state_range = rice_state_range,
+    .reserved = {NULL, NULL, NULL},
 };
 
 CARDEM_MODULE_DEFINE(rice_desc)

@@ -128,6 +128,16 @@ static size_t sac_states(void *inst, cardem_state_array *out)
     return 1;
 }
 
+/* P_m is an open probability (eq. 2): [0, 1] (ABI 1.4). */
+static int sac_state_range(void *inst, size_t a, double *min_value, double *max_value)
+{
+    (void)inst;
+    (void)a;
+    *min_value = 0.0;
+    *max_value = 1.0;
+    return 1;
+}
+
 static const cardem_module_desc sac_desc = {
     .abi_major = CARDEM_ABI_MAJOR,
     .abi_minor = CARDEM_ABI_MINOR,
@@ -142,6 +152,7 @@ static const cardem_module_desc sac_desc = {
     .n_fields = CARDEM_COUNT(fields),
     .ops = {.create = sac_create, .init = sac_init, .step = sac_step, .states = sac_states,
             .restored = sac_restored, .destroy = sac_destroy},
+    .state_range = sac_state_range,
 };
 
 CARDEM_MODULE_DEFINE(sac_desc)

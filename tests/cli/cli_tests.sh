@@ -271,29 +271,65 @@ probes:
   - {label: c0, cell: 0, fields: [Vm], states: all}
 output: {file: $tmp/blow.h5}
 YAML
-  for mode in flush step; do
-    extra=(); [ $mode = step ] && extra=(--check-every-step)
-    "$cardem" run "$tmp/blow.yaml" --module-path "$mods" --quiet "${extra[@]}" 2> "$tmp/err"; rc=$?
-    [ $rc -eq 1 ] || fail "$mode: exit $rc, expected 1: $(cat "$tmp/err")"
-    msg=$(grep "error:" "$tmp/err")
-    echo "$msg" | grep -Eq "ionic:test_passive: state 'V' became -?(nan|inf) at cell 0 by t = [0-9.]+ ms; the run is unstable" \
-      || fail "$mode: $msg"
-    t=$(echo "$msg" | sed -n 's/.* by t = \([0-9.]*\) ms.*/\1/p')
-    "$py" - "$tmp/blow.h5" "$t" "$mode" <<'PY' || fail "$mode: the output does not hold the run up to the fault"
+  # A finite state beyond its declared physical range (ABI 1.4 state_range):
+  # a 300 ms, 2 nA stimulus holds the passive V at I/g = 200 mV, beyond its
+  # declared |V| <= 30 mV.
+  sed -e 's/g_m_nS: 1e6, Cm_pF: 1e-3, E_mV: 1/g_m_nS: 10, Cm_pF: 100, E_mV: 0, V_bound_mV: 30/' \
+      -e 's/duration_ms: 2, amplitude_nA: 2/duration_ms: 300, amplitude_nA: 2/' "$tmp/blow.yaml" > "$tmp/range.yaml"
+  for case in blow range; do
+    if [ $case = blow ]; then
+      want="ionic:test_passive: state 'V' became -?(nan|inf) at cell 0 by t = [0-9.]+ ms; the run is unstable"
+    else
+      want="ionic:test_passive: state 'V' = [0-9.]+ mV at cell 0 by t = [0-9.]+ ms is outside its physical range \[-30, 30\]"
+    fi
+    for mode in flush step; do
+      extra=(); [ $mode = step ] && extra=(--check-every-step)
+      "$cardem" run "$tmp/$case.yaml" --module-path "$mods" --quiet "${extra[@]}" 2> "$tmp/err"; rc=$?
+      [ $rc -eq 1 ] || fail "$case $mode: exit $rc, expected 1: $(cat "$tmp/err")"
+      msg=$(grep "error:" "$tmp/err")
+      echo "$msg" | grep -Eq "$want" || fail "$case $mode: $msg"
+      t=$(echo "$msg" | sed -n 's/.* by t = \([0-9.]*\) ms.*/\1/p')
+      "$py" - "$tmp/blow.h5" "$t" "$mode" "$case" <<'PY' || fail "$case $mode: the output does not hold the run up to the fault"
 import sys, h5py, numpy as np
-path, t, mode = sys.argv[1], float(sys.argv[2]), sys.argv[3]
+path, t, mode, case = sys.argv[1], float(sys.argv[2]), sys.argv[3], sys.argv[4]
 with h5py.File(path, "r") as f:
     time, v = f["probes/c0/time_ms"][()], f["probes/c0/ionic/V"][()]
 assert abs(time[-1] - t) < 1e-9, (time[-1], t)
-first_bad = np.flatnonzero(~np.isfinite(v))[0]
+bad = ~np.isfinite(v) if case == "blow" else np.abs(v) > 30
+first_bad = np.flatnonzero(bad)[0]
 if mode == "flush":
     assert t == 100.0, t                   # the first flush
 else:
     assert first_bad == v.size - 1, (first_bad, v.size)  # caught on the step it happened
-print(mode, "caught at", t, "ms; first non-finite sample at", time[first_bad], "ms")
+print(case, mode, "caught at", t, "ms; first bad sample at", time[first_bad], "ms")
 PY
-    echo "ok: $mode: $msg"
+      echo "ok: $case $mode: $msg"
+    done
   done
+  # A starting state beyond its range is bad input (exit 2, nothing
+  # written), named with the file it came from: a courtemanche1998 state
+  # whose m gate is 1.5.
+  cat > "$tmp/crn0.yaml" <<YAML
+tissue: {layout: cells, count: 2}
+time: {duration_ms: 1, dt_ms: 0.02}
+stages:
+  ionic: {module: courtemanche1998}
+output: {file: $tmp/crn0.h5, final_state: $tmp/crn0_state.h5}
+YAML
+  "$cardem" run "$tmp/crn0.yaml" --quiet 2> "$tmp/err" || fail "state run failed: $(cat "$tmp/err")"
+  "$py" - "$tmp/crn0_state.h5" <<'PY' || fail "cannot edit the state file"
+import sys, h5py
+with h5py.File(sys.argv[1], "r+") as f:
+    f["instances/0/m"][1] = 1.5
+PY
+  sed -e "s|module: courtemanche1998}|module: courtemanche1998, initial_state: $tmp/crn0_state.h5}|" \
+      -e "s|file: $tmp/crn0.h5, final_state: $tmp/crn0_state.h5|file: $tmp/crn1.h5|" "$tmp/crn0.yaml" > "$tmp/crn1.yaml"
+  "$cardem" run "$tmp/crn1.yaml" --quiet 2> "$tmp/err"; rc=$?
+  [ $rc -eq 2 ] || fail "gate 1.5 at the start: exit $rc, expected 2: $(cat "$tmp/err")"
+  grep -q "ionic:courtemanche1998: state 'm' = 1.5 at cell 1 at the start (t = 0 ms) is outside its physical range \[0, 1\]; the state comes from $tmp/crn0_state.h5" "$tmp/err" \
+    || fail "gate 1.5 at the start: $(cat "$tmp/err")"
+  [ ! -e "$tmp/crn1.h5" ] || fail "gate 1.5 at the start: output written"
+  echo "ok: $(grep error: "$tmp/err")"
   ;;
 tissue_bad_input)
   # the gap_junction conformance scene: 20 x 24 fibres, S1 to rows 18-23

@@ -1,16 +1,20 @@
 /* test_passive — a passive membrane, the ionic stage of coupling tests:
  *     C_m dV/dt = -g_m (V - E) + I_stim + I_gap        (forward Euler)
- * Its steady states on a chain have a closed form (tests/coupling). */
+ * Its steady states on a chain have a closed form (tests/coupling). V's
+ * declared range, |V| <= V_bound_mV, lets tests drive a finite state out of
+ * its range (the core's ABI 1.4 range check). */
 #include <cardem/module.h>
 
 #include <stdlib.h>
 
-enum { P_G, P_CM, P_E, P_COUNT };
+enum { P_G, P_CM, P_E, P_VB, P_COUNT };
 
 static const cardem_param_decl params[P_COUNT] = {
     [P_G] = {"g_m_nS", CARDEM_PARAM_REAL, 10.0, "nS", 0.0, 1e6, "membrane conductance", NULL},
     [P_CM] = {"Cm_pF", CARDEM_PARAM_REAL, 100.0, "pF", 1e-3, 1e6, "membrane capacitance", NULL},
     [P_E] = {"E_mV", CARDEM_PARAM_REAL, 0.0, "mV", -200.0, 200.0, "reversal (and initial) potential", NULL},
+    [P_VB] = {"V_bound_mV", CARDEM_PARAM_REAL, 0.0, "mV", 0.0, 1e6,
+              "declared physical range of V: [-V_bound, V_bound]; 0: none", NULL},
 };
 
 static const cardem_field_decl fields[] = {
@@ -25,7 +29,7 @@ typedef struct {
     void *hctx;
     size_t n;
     const size_t *cells;
-    double g, cm, e;
+    double g, cm, e, v_bound;
     double *V; /* state, per population cell */
     const double *I_stim, *I_gap;
     double *Vm, *Cm;
@@ -53,6 +57,7 @@ static int pas_create(const cardem_module_ctx *ctx, void **out)
     p->g = ctx->params[P_G];
     p->cm = ctx->params[P_CM];
     p->e = ctx->params[P_E];
+    p->v_bound = ctx->params[P_VB];
     for (size_t k = 0; k < p->n; k++)
         p->V[k] = p->e;
     *out = p;
@@ -100,6 +105,17 @@ static size_t pas_states(void *inst, cardem_state_array *out)
     return 1;
 }
 
+static int pas_state_range(void *inst, size_t a, double *min_value, double *max_value)
+{
+    const pas_inst *p = inst;
+    (void)a;
+    if (p->v_bound == 0.0)
+        return 0;
+    *min_value = -p->v_bound;
+    *max_value = p->v_bound;
+    return 1;
+}
+
 static int pas_restored(void *inst)
 {
     pas_publish(inst);
@@ -124,6 +140,7 @@ static const cardem_module_desc pas_desc = {
             .states = pas_states,
             .restored = pas_restored,
             .destroy = pas_destroy},
+    .state_range = pas_state_range,
 };
 
 CARDEM_MODULE_DEFINE(pas_desc)
