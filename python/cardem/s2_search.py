@@ -2,6 +2,7 @@
 
     python3 -m cardem.s2_search PIPELINE.yaml --t-min 250 --t-max 450 [--step 20] [--tol 1]
                          [--s2 s2] [--observe 1000] [--set PATH=VALUE ...] [--jobs 2] [--json] [--keep]
+                         [--dir DIR]     (resumable: finished trials in DIR are read, not rerun)
     python3 -m cardem.s2_search --classify OUT.h5 [--s2 s2]      classify one finished run
 
 Each trial is `cardem run` of the pipeline with the S2 stimulus (found by
@@ -9,6 +10,11 @@ name) moved to time T, from a checkpoint of the shared S1 part; its
 activation record, counted from S2 on, is classified as block,
 single_wave, transient_reentry, sustained_spiral or unresolved; a scan by
 --step then a bisection to --tol find the earliest spiral. Times in ms.
+With --dir DIR the trials live in DIR (kept), each finished one recorded
+in DIR/trial_T.json beside its output, the S1 checkpoint in s1.json: a
+search stopped at any moment and run again with the same arguments loses
+at most the trials that were running; a record whose arguments differ is
+refused.
 docs/analysis.md, "S2 timing" (the classes' rules, the options).
 """
 import concurrent.futures
@@ -235,12 +241,52 @@ class Runner:
             lines = [ln for ln in p.stderr.splitlines() if "error" in ln] or p.stderr.splitlines() or ["?"]
             raise UserError(f"{what} failed (exit {p.returncode}): {lines[-1]}")
 
+    def record_path(self, name):
+        return os.path.join(self.workdir, name + ".json")
+
+    def recall(self, name, key):
+        """A finished run's record in a resumable --dir, or None; refuses one of other arguments."""
+        if not self.a.dir:
+            return None
+        path = self.record_path(name)
+        if not os.path.exists(path):
+            return None
+        try:
+            with open(path) as fh:
+                rec = json.load(fh)
+        except (OSError, ValueError) as e:
+            raise UserError(f"{path}: unreadable record ({e}); delete it to rerun that run")
+        if rec.get("key") != key:
+            raise UserError(f"{path}: recorded with other arguments ({rec.get('key')}); use another --dir, or "
+                            f"delete it to rerun")
+        return rec
+
+    def remember(self, name, key, rec):
+        """Write a finished run's record atomically (resumable --dir only)."""
+        if not self.a.dir:
+            return
+        path = self.record_path(name)
+        with open(path + ".tmp", "w") as fh:
+            json.dump(json_clean({"key": key, **rec}), fh, indent=1)
+        os.replace(path + ".tmp", path)
+
+    def record_key(self, **extra):
+        """What a trial's result depends on, to refuse a record of other arguments."""
+        return json_clean({"pipeline": os.path.abspath(self.a.pipeline), "set": list(self.a.set), "s2": self.a.s2,
+                           "rules": self.a.rules, "observe": self.a.observe, "duration": self.a.duration,
+                           "trial_checkpoints": bool(self.a.trial_checkpoints), **extra})
+
     def checkpoint(self, t_min):
         """Run S1 to just before t-min once and keep its checkpoint."""
         t_ck = math.floor((t_min - self.a.checkpoint_lead) / self.dt + 1e-9) * self.dt
         if t_ck < self.dt or self.a.no_checkpoint:
             return None
         ck = os.path.join(self.workdir, "s1.ckpt.h5")
+        key = self.record_key(t_ck_ms=t_ck)
+        rec = self.recall("s1", key)
+        if rec and os.path.exists(ck):
+            self.restore = ck
+            return t_ck, rec["wall_s"]
         extra = []
         for s in self.a.set:
             extra += ["--set", s]
@@ -256,11 +302,22 @@ class Runner:
         if not os.path.exists(ck):
             raise UserError(f"the S1 run to {t_ck:g} ms wrote no checkpoint {ck}")
         self.restore = ck
-        return t_ck, time.monotonic() - w0
+        wall = time.monotonic() - w0
+        self.remember("s1", key, {"t_ck_ms": t_ck, "wall_s": wall})
+        return t_ck, wall
 
     def trial(self, t_s2):
         """Class of the trial with S2 at t_s2 (ms), run and classified."""
         out = os.path.join(self.workdir, f"trial_{t_s2:g}.h5")
+        key = self.record_key(t_s2_ms=t_s2, restore=bool(self.restore))
+        rec = self.recall(f"trial_{t_s2:g}", key)
+        if rec and os.path.exists(out):
+            rec = {k: v for k, v in rec.items() if k != "key"}
+            self.log.append(rec)
+            if not self.a.json:
+                print(f"S2 = {t_s2:9.6g} ms  {rec['class']:18s} (recorded in {self.record_path(f'trial_{t_s2:g}')})",
+                      flush=True)
+            return rec["class"]
         extra = self.sets(t_s2, self.duration(t_s2))
         if self.restore:
             extra += ["--restore", self.restore]
@@ -283,6 +340,7 @@ class Runner:
         cls, facts = classify_file(out, self.s2_mask, t_s2, rules=self.a.rules)
         rec = {"t_s2_ms": t_s2, "class": cls, "wall_s": wall, **facts}
         self.log.append(rec)
+        self.remember(f"trial_{t_s2:g}", key, rec)
         if not self.a.json:
             print(f"S2 = {t_s2:9.6g} ms  {cls:18s} {wall:7.2f} s   (S2 cells activated "
                   f"{100 * facts['s2_activated_fraction']:.0f} %, escaped {facts['escaped_cells']}, "
@@ -341,6 +399,8 @@ def main(argv):
     ap.add_argument("--no-checkpoint", action="store_true", help="run every trial from t = 0")
     ap.add_argument("--workdir", help="parent of the temporary trial directory (default: system temp)")
     ap.add_argument("--keep", action="store_true", help="keep the trial directory")
+    ap.add_argument("--dir", help="the trial directory itself, kept and resumable: finished trials recorded there "
+                                  "are read instead of rerun (implies --keep)")
     ap.add_argument("--trial-checkpoints", action="store_true",
                     help="each trial also writes its end state to trial_T.ckpt.h5 in the trial directory "
                          "(implies --keep), to continue a spiral trial instead of rerunning it")
@@ -348,7 +408,7 @@ def main(argv):
     add_rule_args(ap)
     a = ap.parse_args(argv)
     a.rules = rules_of(a)
-    a.keep = a.keep or a.trial_checkpoints
+    a.keep = a.keep or a.trial_checkpoints or bool(a.dir)
     if a.classify:
         cls, facts = classify_file(a.pipeline, s2_name=a.s2, rules=a.rules)
         if a.json:
@@ -363,7 +423,11 @@ def main(argv):
     tree = load_pipeline(a.pipeline)
     for s in a.set:
         apply_set(tree, s)
-    workdir = tempfile.mkdtemp(prefix="s2_search_", dir=a.workdir)
+    if a.dir:
+        os.makedirs(a.dir, exist_ok=True)
+        workdir = a.dir
+    else:
+        workdir = tempfile.mkdtemp(prefix="s2_search_", dir=a.workdir)
     try:
         R = Runner(a, tree, workdir)
         if a.duration and a.duration <= a.t_max:

@@ -112,6 +112,27 @@ assert all("stimuli.0.t_ms=" in ln and "stages.analysis.1.t_start_ms=" in ln for
 # The S1 run is alone: threads x jobs; the trials run two at once on their --threads.
 assert log[0].endswith("--threads 2") and all(ln.endswith("--threads 1") for ln in log[1:]), log
 shutil.rmtree(kept)
+# Resumable --dir: the same search again reads its 6 trials and the S1
+# checkpoint from their records (no cardem call), with the same result; a
+# lost record reruns only its trial; other arguments are refused.
+res = P("resume")
+args = ["s2_search", P("p.yaml"), "--t-min", 250, "--t-max", 450, "--step", 20, "--tol", 5, "--json", "--jobs", 2,
+        "--threads", 1, "--dir", res, *common]
+rc, out, err = call(*args)
+assert rc == 0, err
+first = json.loads(out)
+assert first["workdir"] == res and first["t_s2_ms"] == 285.0, first
+n_calls = len(open(os.path.join(res, "calls.log")).read().splitlines())
+assert n_calls == 7, n_calls
+os.remove(os.path.join(res, "trial_290.json"))
+rc, out, err = call(*args)
+assert rc == 0, err
+again = json.loads(out)
+assert again["t_s2_ms"] == 285.0 and [t["class"] for t in again["trials"]] == [t["class"] for t in first["trials"]], again
+log = open(os.path.join(res, "calls.log")).read().splitlines()
+assert len(log) == n_calls + 1 and "stimuli.0.t_ms=290" in log[-1], log[n_calls:]
+bad("s2_search", *args[1:args.index("--observe")], "--observe", 400, *common[2:], want=("recorded with other arguments",))
+shutil.rmtree(res)
 # As a command, text: nothing found -> exit 1, trial lines, the trial directory removed.
 p = sub("s2_search", P("p.yaml"), "--t-min", 410, "--t-max", 430, *common)
 lines = p.stdout.strip().splitlines()
