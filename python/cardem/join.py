@@ -1,12 +1,16 @@
 """cardem.join — one output file from a run made in restored segments.
 
-    python3 -m cardem.join SEG0.h5 SEG1.h5 ... -o OUT.h5 [--no-fields] [--force]
+    python3 -m cardem.join SEG0.h5 SEG1.h5 ... -o OUT.h5 [--no-fields] [--virtual] [--force]
 
 Each segment (cardem run --restore of the previous one's checkpoint) repeats
 the previous one's last sample: OUT.h5 holds /fields and /probes
 concatenated with each joint sample once, /analysis and /meta of the last
 segment and /meta/joined_from, as one uninterrupted run would write them;
-segments out of order, with gaps, or of another run are refused.
+segments out of order, with gaps, or of another run are refused. With
+--virtual the snapshots (/fields) are not copied: OUT.h5 holds HDF5
+virtual datasets that read them from the segments in place (found by
+their paths relative to OUT.h5's directory), so a full-size run is not
+stored twice; keep the segments beside it.
 docs/analysis.md, "Runs made in segments".
 """
 import argparse
@@ -110,12 +114,32 @@ def join_series(out, files, what, spans):
         assert at == n
 
 
+def join_virtual(out, out_path, files, paths, what, spans):
+    """Each series of `what` as a virtual dataset over the segments' own (no copy)."""
+    first = series(files[0], what)
+    base = os.path.dirname(os.path.abspath(out_path))
+    for k, d0 in first.items():
+        n = sum(stop - start for start, stop in spans)
+        layout = h5py.VirtualLayout(shape=(n,) + d0.shape[1:], dtype=d0.dtype)
+        at = 0
+        for f, path, (start, stop) in zip(files, paths, spans):
+            d = series(f, what)[k]
+            src = h5py.VirtualSource(os.path.relpath(os.path.abspath(path), base), d.name, shape=d.shape)
+            layout[at:at + stop - start] = src[start:stop]
+            at += stop - start
+        fill = np.nan if np.issubdtype(d0.dtype, np.floating) else 0
+        o = out.create_virtual_dataset(f"{what}/{k}", layout, fillvalue=fill)
+        copy_attrs(d0, o)
+
+
 def main(argv):
     """The command python3 -m cardem.join: exit status."""
     ap = argparse.ArgumentParser(description="join the output files of a run made in restored segments")
     ap.add_argument("segments", nargs="+", metavar="SEG.h5", help="the segments' outputs, in time order")
     ap.add_argument("-o", "--output", required=True, help="the joined file")
     ap.add_argument("--no-fields", action="store_true", help="leave out the snapshots (/fields)")
+    ap.add_argument("--virtual", action="store_true",
+                    help="/fields as virtual datasets reading the segments in place (no copy)")
     ap.add_argument("--force", action="store_true", help="replace an existing output")
     a = ap.parse_args(argv)
     if os.path.exists(a.output) and not a.force:
@@ -153,7 +177,10 @@ def main(argv):
             if "analysis" in files[-1]:
                 files[-1].copy("analysis", out)
             for g in groups:
-                join_series(out, files, g, spans[g])
+                if a.virtual and g == "fields":
+                    join_virtual(out, a.output, files, a.segments, g, spans[g])
+                else:
+                    join_series(out, files, g, spans[g])
         os.replace(tmp, a.output)
     except BaseException:
         if os.path.exists(tmp):

@@ -79,6 +79,21 @@ with h5py.File(P("whole.h5"), "r") as a, h5py.File(P("joined.h5"), "r") as b:
     assert b["meta/joined_from"][()].decode().splitlines() == [os.path.abspath(s) for s in segs]
 print(f"ok: three segments joined = the whole run bit for bit ({len(names)} datasets)")
 
+# --virtual: /fields read from the segments in place, the same bits; the
+# directory moved as a whole still reads (paths relative to the file).
+p = sub("join", *segs, "-o", P("virtual.h5"), "--virtual")
+assert p.returncode == 0, p.stderr
+moved = P("moved")
+os.mkdir(moved)
+for f in segs + [P("virtual.h5")]:
+    shutil.copy(f, moved)
+with h5py.File(P("whole.h5"), "r") as a, h5py.File(os.path.join(moved, "virtual.h5"), "r") as b:
+    assert b["fields/Vm"].is_virtual and not b["probes/a/Vm"].is_virtual
+    for k in names:
+        assert a[k][()].tobytes() == b[k][()].tobytes(), k
+shutil.rmtree(moved)
+print("ok: --virtual: the same bits with /fields left in the segments")
+
 # A segment stopped after its last checkpoint (run to 10 ms, checkpoint at 7) and the next restored from
 # that checkpoint overlap by 3 ms: the first is cut where the second starts.
 run("--output", P("cut0.h5"), "--set", "time.duration_ms=10", "--checkpoint", P("c3.h5"), "--checkpoint-every", 7)
