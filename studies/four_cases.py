@@ -78,10 +78,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 CASES = ("M", "E", "MR", "ER")
 WHAT = {"M": "electro-mechanical, control", "E": "electrical only, control",
-        "MR": "electro-mechanical, AF3", "ER": "electrical only, AF3"}
+        "MR": "electro-mechanical, AF3", "ER": "electrical only, AF3",
+        "ER_bosch": "electrical only, Bosch 1999 remodelling"}    # ER_bosch: studies/study.py
 EM = ("M", "MR")
-AFER = ("MR", "ER")
-ISO = {"M": -5.0, "E": -5.0, "MR": -30.0, "ER": -30.0}   # the paper's isovalues (mV)
+AFER = ("MR", "ER", "ER_bosch")
+ISO = {"M": -5.0, "E": -5.0, "MR": -30.0, "ER": -30.0, "ER_bosch": -30.0}   # the paper's isovalues (mV)
 DF_PROBES = ("1", "5")
 PROBE_AT = {"1": (0.25, 0.75), "2": (0.75, 0.75), "3": (0.5, 0.5), "4": (0.25, 0.25), "5": (0.75, 0.25)}
 COARSE_DEM = ["stages.mechanics.mass_scale=10000", "stages.mechanics.every_steps=50", "stages.mechanics.substeps=11"]
@@ -138,7 +139,7 @@ def plan(a, case):
     if cfg["derived"]:
         nx, ny = cfg["cells"]
         own = a.size == "full"        # the full pipelines hold their own (searched) S2
-        t_s2 = a.s2.get(case, cfg.get("s2_ms") or (s2_time(tree, pipe) if own else small_s2(case)))
+        t_s2 = a.s2[case] if case in a.s2 else cfg.get("s2_ms") or (s2_time(tree, pipe) if own else small_s2(case))
         dur = a.duration or cfg["duration_ms"]
         fields = ["Vm", "SL"] if em else ["Vm"]
         probes = [{"label": lab, "cell": c, "fields": fields} for lab, c in probe_cells(nx, ny).items()]
@@ -225,12 +226,15 @@ def run_all(a):
 # ---- reading one case ----------------------------------------------------------
 
 def case_of(tree):
-    """Which of the four cases a pipeline is: mechanics (sac stage) x AF remodelling."""
+    """Which case a pipeline is: mechanics (sac stage) x AF remodelling (ER_bosch: the Bosch set, electrical)."""
     st = tree.get("stages") or {}
     params = (st.get("ionic") or {}).get("params") or []
     params = [params] if isinstance(params, str) else params
-    af = any(os.path.basename(str(p)).lower().startswith(("af", "bosch")) for p in params)
+    base = [os.path.basename(str(p)).lower() for p in params]
+    af = any(b.startswith(("af", "bosch")) for b in base)
     em = "sac" in st
+    if not em and any(b.startswith("bosch") for b in base):
+        return "ER_bosch"
     return ("MR" if af else "M") if em else ("ER" if af else "E")
 
 

@@ -4,8 +4,10 @@
 
 Each segment (cardem run --restore of the previous one's checkpoint) repeats
 the previous one's last sample: OUT.h5 holds /fields and /probes
-concatenated with each joint sample once, /analysis and /meta of the last
-segment and /meta/joined_from, as one uninterrupted run would write them;
+concatenated with each joint sample once, /analysis of the last segment,
+/meta of the first with the last one's duration and stimulus pulses (each
+segment lists the pulses up to its own end) and /meta/joined_from, as one
+uninterrupted run would write them;
 segments out of order, with gaps, or of another run are refused. With
 --virtual the snapshots (/fields) are not copied: OUT.h5 holds HDF5
 virtual datasets that read them from the segments in place (found by
@@ -173,6 +175,10 @@ def main(argv):
                 if g in files[0]:
                     files[0].copy(g, out)
             out["meta"].attrs["duration_ms"] = files[-1]["meta"].attrs["duration_ms"]
+            if "meta/stimuli" in files[-1]:   # each segment lists the pulses up to its end: the last has them all
+                if "stimuli" in out["meta"]:
+                    del out["meta/stimuli"]
+                files[-1].copy("meta/stimuli", out["meta"])
             out["meta/joined_from"] = "\n".join(os.path.abspath(p) for p in a.segments)
             if "analysis" in files[-1]:
                 files[-1].copy("analysis", out)

@@ -33,3 +33,6 @@ cardem_study_quick(scheme_study performance.md,performance_schemes.png --quick -
 cardem_study_quick(plot_rice_fpca rice2008_fpca.png --quick --outdir @Q@ --bin $<TARGET_FILE_DIR:cardem>)
 cardem_study_quick(four_cases tissue.md,tissue_four_quick_M_vm.png --quick --dir @Q@/runs --out @Q@/tissue.md
                    --cardem $<TARGET_FILE:cardem> --psd $<TARGET_FILE:cardem-psd>)
+# the study at full size, in its quick mode: the five cases' S2 searches, segmented runs, joins, analysis, report
+cardem_study_quick(study study.md,study.csv,figures/study_quick_M_fibre_strain.png --quick --dir @Q@
+                   --cardem $<TARGET_FILE:cardem> --psd $<TARGET_FILE:cardem-psd>)

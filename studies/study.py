@@ -1,0 +1,559 @@
+#!/usr/bin/python3
+"""study.py — the study at full size in one resumable command: M, E, MR, ER and ER_bosch
+on 1200 x 400 cells for 4 s, each with its S2 searched, run in checkpointed segments and analysed.
+
+    studies/study.py [--dir out/study/full] [--cases E,ER,M,MR,ER_bosch]  # do what is left; run again to go on
+    studies/study.py --status [--dir DIR]                             # what is done, what is left, how long
+    studies/study.py --quick                                          # the code path on 60 x 30 cells (~2 min)
+
+What it does, case after case, in DIR/CASE/ (each step recorded when it is done, so
+that a stopped machine loses at most the step that was running, and for the
+long runs at most one segment):
+  s2        cardem.s2_search on the case's pipeline at the study's size (resumable:
+            --dir DIR/CASE/s2_rK), over the S2 time window of SEARCH and the regions of
+            REGIONS (fractions of the tissue), the first region with a sustained spiral
+            winning; M and MR search with the mechanics stepping every 20 ms, which
+            leaves the electrics bit for bit the same (strain_source cell; ctest
+            dem_electrics), so a trial costs about what E's does. Result: s2.json.
+  run       the case's pipeline (four_cases.plan: probes 1-5 with V (and SL) every step,
+            activation from t = 0 and from S2, snapshots of V (M, MR: and x, y, strain,
+            fibre_strain) every SNAPSHOT_MS) with the S2 found, in segments of --segment-ms
+            (DIR/CASE/seg_TTTT.h5), each restored from the checkpoint DIR/CASE/run.ckpt.h5
+            (written every 50 ms of tissue); wall per segment in segments.json.
+  across    the plane wave across the fibres for the CV across (four_cases.plan): DIR/CASE_across.h5.
+  join      cardem.join --virtual of the segments: DIR/CASE.h5 (snapshots read in place).
+  analyse   four_cases.analyse_case (CV, DF over 1000-3000 ms, tips, strain) and the DF at all
+            five probes: DIR/CASE.json and the figures.
+Then the report: --out (default docs/results/study.md, between the markers
+<!-- study:begin --> and <!-- study:end -->) and --csv (docs/results/study.csv), one row
+per case, units in the column names; figures in --fig-dir (default docs/results/study/).
+
+How long on 2 cores (priors from docs/performance.md, replaced by the rates this run
+measures): about 0.72 s of wall per ms of tissue for E, ER, ER_bosch, 2.5 s for M and MR;
+an S2 search 6-8 trials of S2 + 400 ms. --status prints the plan with the rates it uses.
+"""
+import glob
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from types import SimpleNamespace
+
+import numpy as np
+
+import four_cases as fc
+from cardem import psd as cardem_psd
+from cardem.cli import Parser, UserError, cli, json_clean
+from cardem.io import open_h5
+
+ROOT = fc.ROOT
+PY = "/usr/bin/python3"
+CASES = ("M", "E", "MR", "ER", "ER_bosch")
+BEGIN, END = "<!-- study:begin -->", "<!-- study:end -->"
+SNAPSHOT_MS = 2.0       # one snapshot interval for every case, so their tip statistics compare
+CHECKPOINT_MS = 50.0
+SEARCH_MECH_EVERY = 1000   # M, MR searches: mechanics every 1000 steps (20 ms); electrics unchanged
+
+# The sizes: full is the study's; quick the same pipelines on a small tissue for a short time.
+SIZES = {
+    "full": {"pipeline": "pipelines/tissue/{case}.yaml", "derived": True, "cells": (1200, 400), "D_nS": 600.0,
+             "s1_rows": 15, "duration_ms": 4000.0, "window_ms": (1000.0, 3000.0), "observe_ms": 400.0,
+             "segment_ms": 500.0},
+    "quick": {"pipeline": "pipelines/tissue/{case}.yaml", "derived": True, "cells": (60, 30), "D_nS": 55.0,
+              "s1_rows": 4, "duration_ms": 300.0, "window_ms": (100.0, 300.0), "observe_ms": 40.0,
+              "segment_ms": 120.0},
+}
+# S2 time windows of the search (t_min, t_max, step, tol; ms). Full: around what the searches
+# of docs/results/tissue_s2.md found with the calibrated cell (E 194, ER 112); M, MR, ER_bosch
+# not searched before, hence wider.
+SEARCH = {
+    "full": {"E": (182, 206, 8, 3), "ER": (100, 120, 6, 3), "ER_bosch": (100, 140, 10, 3),
+             "M": (180, 228, 12, 3), "MR": (100, 130, 10, 3)},
+    "quick": {"E": (200, 240, 40, 20), "M": (200, 240, 40, 20), "ER": (60, 100, 40, 20), "MR": (60, 100, 40, 20),
+              "ER_bosch": (60, 100, 40, 20)},
+}
+# S2 regions tried in turn, as fractions (x0, x1, y0, y1) of the tissue's fibres and rows; the
+# band at rows 200-299 of 400 keeps the rotors off the bottom border (tissue_s2.md). E first
+# tries the wider band its earlier searches needed.
+BAND_HALF = (0.0, 0.5, 0.5, 0.75)
+BAND_WIDE = (0.0, 0.75, 0.5, 0.75)
+REGIONS = {"E": (BAND_WIDE, BAND_HALF), "M": (BAND_WIDE, BAND_HALF)}
+DEFAULT_REGIONS = (BAND_HALF, BAND_WIDE)
+# Wall seconds per ms of tissue on 2 threads before this run measured its own (docs/performance.md:
+# E 4 s in 48.5 min; M 2.74 h per 4 s); a search trial pair on 1 thread each runs at about this rate too.
+PRIOR_S_PER_MS = {"E": 0.72, "ER": 0.72, "ER_bosch": 0.72, "M": 2.5, "MR": 2.5}
+PRIOR_SEARCH_S_PER_MS = {"E": 0.72, "ER": 0.72, "ER_bosch": 0.72, "M": 1.1, "MR": 1.1}
+
+
+# ---- bookkeeping -----------------------------------------------------------------
+
+def case_dir(a, case):
+    return os.path.join(a.dir, case)
+
+
+def rec_path(a, case, name):
+    return os.path.join(case_dir(a, case), name + ".json")
+
+
+def read_rec(a, case, name):
+    p = rec_path(a, case, name)
+    if not os.path.exists(p):
+        return None
+    try:
+        with open(p) as fh:
+            return json.load(fh)
+    except (OSError, ValueError) as e:
+        raise UserError(f"{p}: unreadable record ({e}); delete it to redo that step")
+
+
+def write_rec(a, case, name, rec):
+    p = rec_path(a, case, name)
+    os.makedirs(os.path.dirname(p), exist_ok=True)
+    with open(p + ".tmp", "w") as fh:
+        json.dump(json_clean(rec), fh, indent=1)
+    os.replace(p + ".tmp", p)
+
+
+def checkpoint_time(path):
+    """t_ms of a checkpoint, or 0 when there is none."""
+    if not os.path.exists(path):
+        return 0.0
+    with open_h5(path) as f:
+        return float(f.attrs["t_ms"])
+
+
+def log(msg):
+    print(f"study.py {time.strftime('%H:%M:%S')}: {msg}", flush=True)
+
+
+def run(cmd, what):
+    """Run a command from the source tree; UserError naming what with its last error line."""
+    env = dict(os.environ)
+    env.setdefault("OMP_WAIT_POLICY", "passive")
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (os.path.join(ROOT, "build", "python"), env.get("PYTHONPATH"))
+                                        if p)
+    try:
+        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, env=env)
+    except OSError as e:
+        raise UserError(f"{cmd[0]}: cannot run ({e.strerror})")
+    if p.returncode not in (0, 1) or (p.returncode == 1 and "s2_search" not in " ".join(cmd)):
+        lines = [ln for ln in p.stderr.splitlines() if "error" in ln] or p.stderr.splitlines() or ["?"]
+        raise UserError(f"{what} failed (exit {p.returncode}): {lines[-1]}")
+    return p
+
+
+# ---- the plan of a case ----------------------------------------------------------
+
+def region_of(frac, nx, ny):
+    x0, x1, y0, y1 = frac
+    return {"x_cells": [int(round(x0 * nx)), int(round(x1 * nx))], "y_cells": [int(round(y0 * ny)),
+                                                                               int(round(y1 * ny))]}
+
+
+def fc_args(a, case, t_s2):
+    """The namespace four_cases.plan reads, for this size and S2 time."""
+    fc.SIZES["study_" + a.size] = {k: v for k, v in SIZES[a.size].items()}
+    return SimpleNamespace(size="study_" + a.size, s2={case: t_s2}, duration=None, coarse_dem=False)
+
+
+def case_plan(a, case, t_s2, region):
+    """(pipeline, main sets, across sets) of a case with S2 at t_s2 on region."""
+    pipe, main, across = fc.plan(fc_args(a, case, t_s2), case)
+    if case in fc.EM:   # the implicit DEM's cheap setting: mechanics every 20 ms, electrics the same bits
+        across = [s for s in across if s not in fc.COARSE_DEM] + [f"stages.mechanics.every_steps={SEARCH_MECH_EVERY}"]
+    main = [s for s in main if not s.startswith("output.snapshot_every_ms=")]
+    main += [f"stimuli.1.region={fc.flow(region)}", f"output.snapshot_every_ms={SNAPSHOT_MS:g}",
+             "output.flush_every_ms=100"]
+    if case in fc.EM:   # the cell strain is in the probes (SL); four fields keep a case near 10 GB
+        main.append(f"output.snapshot_fields={fc.flow(['Vm', 'x', 'y', 'fibre_strain'])}")
+    return pipe, main, across
+
+
+def cardem_cmd(a, pipe, out, sets, *extra):
+    cmd = [a.cardem, "run", pipe, "--output", out, "--quiet", "--threads", str(a.threads)]
+    for s in sets:
+        cmd += ["--set", s]
+    return cmd + list(extra)
+
+
+# ---- the steps -------------------------------------------------------------------
+
+def step_s2(a, case):
+    """Search the S2 time (and region) at the study's size; s2.json."""
+    done = read_rec(a, case, "s2")
+    if done:
+        return done
+    cfg = SIZES[a.size]
+    nx, ny = cfg["cells"]
+    t_min, t_max, step, tol = SEARCH[a.size][case]
+    pipe, main, _ = case_plan(a, case, t_max, region_of(BAND_HALF, nx, ny))
+    base = [s for s in main if not s.startswith(("stimuli.1.", "stages.analysis=", "probes=", "output.snapshot",
+                                                  "time.duration_ms="))]
+    # one activation instance, which the search moves to S2 (its classifier counts from there)
+    base += ["stages.analysis={module: activation}", "probes=~", "output.snapshot_every_ms=0",
+             "output.snapshot_fields=~"]
+    if case in fc.EM:
+        base.append(f"stages.mechanics.every_steps={SEARCH_MECH_EVERY}")
+    tried = []
+    w0 = time.monotonic()
+    for k, frac in enumerate(REGIONS.get(case, DEFAULT_REGIONS)):
+        region = region_of(frac, nx, ny)
+        cmd = [PY, "-m", "cardem.s2_search", pipe, "--t-min", f"{t_min:g}", "--t-max", f"{t_max:g}",
+               "--step", f"{step:g}", "--tol", f"{tol:g}", "--observe", f"{cfg['observe_ms']:g}", "--json",
+               "--jobs", str(a.jobs), "--threads", str(max(1, a.threads // a.jobs)),
+               "--dir", os.path.join(case_dir(a, case), f"s2_r{k}"), "--cardem", a.cardem,
+               "--set", f"stimuli.1.region={fc.flow(region)}"]
+        for s in base:
+            cmd += ["--set", s]
+        log(f"{case}: S2 search on fibres {region['x_cells']}, rows {region['y_cells']}, "
+            f"{t_min:g}-{t_max:g} ms")
+        p = run(cmd, f"{case}: the S2 search")
+        r = json.loads(p.stdout)
+        tried.append({"region": region, "found": r["found"], "t_s2_ms": r.get("t_s2_ms"), "bracket": r.get("bracket"),
+                      "note": r.get("note"), "trials": [{k2: t[k2] for k2 in ("t_s2_ms", "class", "wall_s")}
+                                                        for t in r["trials"]], "dir": r.get("workdir")})
+        log(f"{case}: " + ", ".join(f"{t['t_s2_ms']:g} ms {t['class']}" for t in r["trials"]))
+        if r["found"]:
+            break
+    best = next((t for t in tried if t["found"]), None)
+    rec = {"found": best is not None, "t_s2_ms": best["t_s2_ms"] if best else t_max,
+           "region": (best or tried[0])["region"], "searches": tried, "wall_s": time.monotonic() - w0,
+           "mechanics_every_steps_in_search": SEARCH_MECH_EVERY if case in fc.EM else None}
+    if not best:
+        rec["note"] = "no sustained spiral in the window on any region: the run uses t-max on the first region"
+    write_rec(a, case, "s2", rec)
+    return rec
+
+
+def segments(a, case):
+    """The segment files of a case in time order."""
+    return sorted(glob.glob(os.path.join(case_dir(a, case), "seg_*.h5")),
+                  key=lambda p: float(os.path.basename(p)[4:-3]))
+
+
+def step_run(a, case, s2):
+    """The case to the end, in checkpointed segments."""
+    cfg = SIZES[a.size]
+    end = cfg["duration_ms"]
+    seg_ms = a.segment_ms or cfg["segment_ms"]
+    pipe, main, _ = case_plan(a, case, s2["t_s2_ms"], s2["region"])
+    ck = os.path.join(case_dir(a, case), "run.ckpt.h5")
+    walls = read_rec(a, case, "segments") or {"segments": []}
+    while True:
+        t = checkpoint_time(ck)
+        if t >= end - 1e-9:
+            return walls
+        nxt = min(end, (math.floor(t / seg_ms + 1e-9) + 1) * seg_ms)
+        out = os.path.join(case_dir(a, case), f"seg_{int(round(t)):04d}.h5")
+        extra = ["--set", f"time.duration_ms={nxt:g}", "--checkpoint", ck, "--checkpoint-every",
+                 f"{CHECKPOINT_MS:g}"] + (["--restore", ck] if t > 0 else [])
+        log(f"{case}: segment {t:g} -> {nxt:g} ms ({left_text(a)})")
+        w0 = time.monotonic()
+        run(cardem_cmd(a, pipe, out, main, *extra), f"{case}: segment {t:g}-{nxt:g} ms")
+        walls["segments"].append({"from_ms": t, "to_ms": nxt, "wall_s": time.monotonic() - w0, "file": out,
+                                  "threads": a.threads})
+        write_rec(a, case, "segments", walls)
+
+
+def step_across(a, case, s2):
+    if read_rec(a, case, "across"):
+        return
+    pipe, _, across = case_plan(a, case, s2["t_s2_ms"], s2["region"])
+    out = os.path.join(a.dir, f"{case}_across.h5")
+    w0 = time.monotonic()
+    log(f"{case}: the plane wave across the fibres")
+    run(cardem_cmd(a, pipe, out, across), f"{case}: the plane wave across the fibres")
+    write_rec(a, case, "across", {"file": out, "wall_s": time.monotonic() - w0})
+
+
+def step_join(a, case):
+    out = os.path.join(a.dir, f"{case}.h5")
+    segs = segments(a, case)
+    if read_rec(a, case, "join") == {"segments": segs} and os.path.exists(out):
+        return
+    run([PY, "-m", "cardem.join", *segs, "-o", out, "--virtual", "--force"], f"{case}: joining the segments")
+    write_rec(a, case, "join", {"segments": segs})
+
+
+def probe_dfs(a, path, window):
+    """DF (Hz) and 1/CL at all five probes over the window: the spread across probes."""
+    t0, t1 = window
+    fmin = max(0.5, math.ceil(1e6 / (t1 - t0)) / 1000.0)
+    r = cardem_psd.spectra(path, probes=tuple(fc.PROBE_AT), from_ms=t0, to_ms=t1, fmin_hz=fmin, exe=a.psd,
+                           option="--psd")
+    out = {}
+    for s in r["doc"]["series"]:
+        lab = s["name"].split()[1].split("/")[0]
+        ok = bool(s.get("peak") and s.get("cycles"))
+        out[lab] = {"DF_Hz": s.get("DF_Hz") if ok else None, "CL_Hz": s.get("CL_Hz") if ok else None}
+    return out
+
+
+def step_analyse(a, case):
+    """four_cases' measures of the case, the DF at all probes, the figures: CASE.json."""
+    ns = analysis_ns(a)
+    res = fc.analyse_case(ns, case, SIZES[a.size]["window_ms"])
+    res["df_probes"] = probe_dfs(a, res["file"], res["window_ms"])
+    res.pop("spectra", None)
+    res["shortening"] = shortening(res["file"]) if case in fc.EM else None
+    write_rec(a, case, "analysis", res)
+    return res
+
+
+def shortening(path):
+    """Cell-length shortening (%) at the probes from their SL traces: (max - min) / max over the run."""
+    out = {}
+    with open_h5(path) as f:
+        for lab in fc.PROBE_AT:
+            g = f"probes/{lab}"
+            if f"{g}/SL" not in f:
+                continue
+            sl = f[f"{g}/SL"][:]
+            out[lab] = float((np.nanmax(sl) - np.nanmin(sl)) / np.nanmax(sl) * 100.0)
+    return out
+
+
+def analysis_ns(a):
+    return SimpleNamespace(dir=a.dir, figures=a.figures, fig_dir=a.fig_dir, fig_prefix="study", size=a.size,
+                           dpi=a.dpi, psd=a.psd)
+
+
+# ---- status and prediction -------------------------------------------------------
+
+def rate(a, case):
+    """Wall s per ms of tissue: measured on this run's segments when there are any, else the prior."""
+    segs = (read_rec(a, case, "segments") or {}).get("segments", [])
+    ms = sum(s["to_ms"] - s["from_ms"] for s in segs)
+    if ms > 0:
+        return sum(s["wall_s"] for s in segs) / ms, "measured"
+    k = SIZES[a.size]["cells"][0] * SIZES[a.size]["cells"][1] / 480000.0
+    return PRIOR_S_PER_MS[case] * k, "prior"
+
+
+def left(a):
+    """[(case, step, wall s left, how)] for every step not yet done."""
+    cfg = SIZES[a.size]
+    k = cfg["cells"][0] * cfg["cells"][1] / 480000.0
+    rows = []
+    for case in a.cases:
+        s2 = read_rec(a, case, "s2")
+        if not s2:
+            t_min, t_max, step, tol = SEARCH[a.size][case]
+            n = len(np.arange(t_min, t_max + 1e-9, step)) + max(0, math.ceil(math.log2(step / tol)))
+            # the S1 run to t_min once, then each trial from its checkpoint: S2 - t_min + observe
+            trial = (0.5 * (t_max - t_min) + cfg["observe_ms"]) * PRIOR_SEARCH_S_PER_MS[case] * k
+            s1 = t_min * PRIOR_S_PER_MS[case] * k
+            rows.append((case, "s2", s1 + n * trial / max(1, a.jobs), f"about {n} trials"))
+        r, how = rate(a, case)
+        t = checkpoint_time(os.path.join(case_dir(a, case), "run.ckpt.h5"))
+        if t < cfg["duration_ms"]:
+            rows.append((case, "run", (cfg["duration_ms"] - t) * r, f"{t:g} of {cfg['duration_ms']:g} ms, "
+                                                                     f"{r:.3g} s/ms ({how})"))
+        if not read_rec(a, case, "analysis"):
+            rows.append((case, "analyse", 600.0 * k if a.size == "full" else 10.0, "tips, PSD, CV, figures"))
+    return rows
+
+
+def left_text(a):
+    rows = left(a)
+    return f"left: {len(rows)} steps, about {sum(r[2] for r in rows) / 3600:.2f} h"
+
+
+def status(a):
+    print(f"study at size {a.size} in {a.dir}, cases {', '.join(a.cases)}, {a.threads} threads")
+    for case in a.cases:
+        s2 = read_rec(a, case, "s2")
+        segs = (read_rec(a, case, "segments") or {}).get("segments", [])
+        ck = checkpoint_time(os.path.join(case_dir(a, case), "run.ckpt.h5"))
+        an = read_rec(a, case, "analysis")
+        print(f"  {case:9s} S2 {'%g ms on %s' % (s2['t_s2_ms'], s2['region']) if s2 else 'not searched':40s} "
+              f"run at {ck:g} ms ({len(segs)} segments, {sum(s['wall_s'] for s in segs) / 3600:.2f} h)  "
+              f"{'analysed' if an else 'not analysed'}")
+    rows = left(a)
+    for case, step, s, how in rows:
+        print(f"  left: {case:9s} {step:8s} {s / 3600:6.2f} h  ({how})")
+    print(f"  predicted wall time left: {sum(r[2] for r in rows) / 3600:.2f} h on {a.threads} threads")
+
+
+# ---- the report ------------------------------------------------------------------
+
+def fmt(v, nd=3):
+    return "" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{nd}f}"
+
+
+def row_of(a, r, s2):
+    """One CSV row of a case: the study's measures, units in the names."""
+    A, B = r["tips"]["A"], r["tips"]["B"]
+    lg = A.get("longest") or {}
+    dfs = [p["DF_Hz"] for p in r["df_probes"].values() if p["DF_Hz"]]
+    cls = [p["CL_Hz"] for p in r["df_probes"].values() if p["CL_Hz"]]
+    fs = (r.get("strain") or {}).get("fibre_strain") or {}
+    sh = list((r.get("shortening") or {}).values())
+    segs = (read_rec(a, r["case"], "segments") or {}).get("segments", [])
+    wall = sum(s["wall_s"] for s in segs)
+    cells = r["cells_x"] * r["cells_y"]
+    steps = sum(s["to_ms"] - s["from_ms"] for s in segs) / r["dt_ms"]
+    return {
+        "case": r["case"], "t_s2_ms": r["t_s2_ms"], "s2_found": int(bool(s2["found"])), "outcome": r["class"],
+        "cv_along_cm_s": 100 * r["cv_along"]["paper_m_s"], "cv_along_fit_cm_s": 100 * r["cv_along"]["fit_axis_m_s"],
+        "cv_across_cm_s": 100 * r["cv_across"]["paper_m_s"],
+        "cv_across_fit_cm_s": 100 * r["cv_across"]["fit_axis_m_s"],
+        "df_cell1_hz": r["df_probes"].get("1", {}).get("DF_Hz"), "df_cell5_hz": r["df_probes"].get("5", {}).get("DF_Hz"),
+        "df_probe_spread_hz": (max(dfs) - min(dfs)) if dfs else None,
+        "cl_rate_cell1_hz": r["df_probes"].get("1", {}).get("CL_Hz"),
+        "cl_rate_cell5_hz": r["df_probes"].get("5", {}).get("CL_Hz"),
+        "cl_rate_spread_hz": (max(cls) - min(cls)) if cls else None,
+        "tips_10ms": A["tracks_long"], "rotors": B.get("rotors_long", B.get("tracks_long")),
+        "tip_speed_cm_s": 100 * A["mean_speed_m_s"] if A["mean_speed_m_s"] is not None else None,
+        "drift_x_mm": lg.get("drift_x_um", float("nan")) / 1000 if lg else None,
+        "drift_y_mm": lg.get("drift_y_um", float("nan")) / 1000 if lg else None,
+        "meander_area_mm2": lg.get("meander_area_mm2") if lg else None,
+        "strain_min": fs.get("min"), "strain_max": fs.get("max"),
+        "shortening_pct": float(np.mean(sh)) if sh else None,
+        "shortening_spread_pct": (max(sh) - min(sh)) if sh else None,
+        "wall_h": wall / 3600, "cell_steps_per_s": cells * steps / wall if wall else None,
+    }
+
+
+def write_csv(path, rows):
+    keys = list(rows[0])
+    with open(path + ".tmp", "w") as fh:
+        fh.write(",".join(keys) + "\n")
+        for r in rows:
+            fh.write(",".join(fmt(v, 6) if isinstance(v, float) else "" if v is None else str(v)
+                              for v in (r[k] for k in keys)) + "\n")
+    os.replace(path + ".tmp", path)
+
+
+def write_md(a, path, rows, results, argv):
+    lines = [BEGIN, "", f"Generated by `studies/study.py {' '.join(argv)}` (do not edit between the markers); "
+             f"size {a.size}, runs in `{fc.rel(a.dir)}/`, every number also in `{fc.rel(a.csv)}`.", "",
+             "| case | S2 (ms) | outcome | CV along (cm/s) | CV across (cm/s) | DF cell 1, 5 (Hz) | DF spread, "
+             "5 probes (Hz) | 1/CL cell 1, 5 (Hz) | tips > 10 ms | rotors | tip speed (cm/s) | drift x, y (mm) | "
+             "meander (mm²) | fibre strain | shortening (%) | wall (h) | cell-steps/s |",
+             "|---|---:|---|---:|---:|---|---:|---|---:|---:|---:|---|---:|---|---|---:|---:|"]
+    for r in rows:
+        lines.append("| " + " | ".join([
+            f"**{r['case']}**", f"{r['t_s2_ms']:g}" + ("" if r["s2_found"] else " (no spiral found)"),
+            r["outcome"].replace("_", " "), fmt(r["cv_along_cm_s"], 1), fmt(r["cv_across_cm_s"], 1),
+            f"{fmt(r['df_cell1_hz'], 2)}, {fmt(r['df_cell5_hz'], 2)}", fmt(r["df_probe_spread_hz"], 2),
+            f"{fmt(r['cl_rate_cell1_hz'], 2)}, {fmt(r['cl_rate_cell5_hz'], 2)}", str(r["tips_10ms"]),
+            str(r["rotors"]), fmt(r["tip_speed_cm_s"], 1), f"{fmt(r['drift_x_mm'], 2)}, {fmt(r['drift_y_mm'], 2)}",
+            fmt(r["meander_area_mm2"], 1),
+            f"{fmt(r['strain_min'], 4)} .. {fmt(r['strain_max'], 4)}" if r["strain_min"] is not None else "—",
+            f"{fmt(r['shortening_pct'], 2)} ± {fmt(r['shortening_spread_pct'], 2)}" if r["shortening_pct"] else "—",
+            fmt(r["wall_h"], 2), f"{r['cell_steps_per_s']:.3g}" if r["cell_steps_per_s"] else ""]) + " |")
+    figs = [p for res in results for p in res.get("figures", [])]
+    if results and results[0].get("probes_figure"):
+        figs.append(results[0]["probes_figure"])
+    if figs:
+        base = os.path.dirname(os.path.abspath(path))
+        lines += [""] + [f"![{os.path.basename(p)}]({os.path.relpath(os.path.abspath(p), base)})" for p in figs]
+    lines += ["", END]
+    block = "\n".join(lines) + "\n"
+    doc = open(path).read() if os.path.exists(path) else "# The study at full size\n\n" + BEGIN + "\n" + END + "\n"
+    if BEGIN not in doc or END not in doc:
+        raise UserError(f"{path}: has no {BEGIN} ... {END} block to write between")
+    i, j = doc.index(BEGIN), doc.index(END) + len(END)
+    with open(path + ".tmp", "w") as fh:
+        fh.write(doc[:i] + block.rstrip("\n") + doc[j:])
+    os.replace(path + ".tmp", path)
+
+
+def report(a, argv):
+    results, rows = [], []
+    for case in a.cases:
+        r = read_rec(a, case, "analysis")
+        if not r:
+            return False
+        results.append(r)
+        rows.append(row_of(a, r, read_rec(a, case, "s2")))
+    if a.figures:
+        ns = analysis_ns(a)
+        for r in results:   # the spectra for the probes' figure
+            r["psd"], r["spectra"] = fc.psd(ns, r["file"], r["window_ms"])
+        results[0]["probes_figure"] = fc.probes_figure(ns, results)
+    write_csv(a.csv, rows)
+    write_md(a, a.out, rows, results, argv)
+    log(f"wrote {a.out} and {a.csv}")
+    return True
+
+
+# ---- the command -----------------------------------------------------------------
+
+def parse(argv):
+    ap = Parser(description=__doc__.split("\n\n")[0], formatter_class=Parser.raw, epilog=__doc__)
+    ap.add_argument("--dir", help="where the runs and their records live (default out/study/SIZE)")
+    ap.add_argument("--cases", default="E,ER,M,MR,ER_bosch",
+                    help="comma-separated subset of " + ",".join(CASES) + ", run in this order (default "
+                         "E,ER,M,MR,ER_bosch: each pair with and without MEF as early as it can be); the report "
+                         "lists them in the study's order")
+    ap.add_argument("--status", action="store_true", help="print what is done and left, with the predicted time")
+    ap.add_argument("--quick", action="store_true", help="the quick size: 60 x 30 cells, 300 ms, in out/quick/study")
+    ap.add_argument("--until", choices=("s2", "run", "all"), default="all",
+                    help="stop after the S2 searches, or after the runs (default: analyse and report too)")
+    ap.add_argument("--segment-ms", type=float, help="segment length (default 500 ms full, 60 quick)")
+    ap.add_argument("--threads", type=int, default=2, help="threads of each run (default 2)")
+    ap.add_argument("--jobs", type=int, default=2, help="S2 trials at once (default 2; threads split among them)")
+    ap.add_argument("--out", help="Markdown report (default docs/results/study.md; quick: in --dir)")
+    ap.add_argument("--csv", help="CSV table (default docs/results/study.csv; quick: in --dir)")
+    ap.add_argument("--fig-dir", help="figures (default docs/results/study/; quick: in --dir)")
+    ap.add_argument("--no-figures", dest="figures", action="store_false")
+    ap.add_argument("--dpi", type=float, default=90.0)
+    ap.add_argument("--cardem", default=os.environ.get("CARDEM", os.path.join(ROOT, "build", "bin", "cardem")))
+    ap.add_argument("--psd", default=os.environ.get("CARDEM_PSD", os.path.join(ROOT, "build", "bin", "cardem-psd")))
+    a = ap.parse_args(argv)
+    a.size = "quick" if a.quick else "full"
+    a.cases = [c.strip() for c in a.cases.split(",") if c.strip()]
+    bad = [c for c in a.cases if c not in CASES]
+    if bad or not a.cases:
+        raise UserError(f"--cases: {', '.join(bad) or 'none'} not among {', '.join(CASES)}")
+    a.run_order = list(dict.fromkeys(a.cases))   # the runs in the order given; the report in the study's
+    a.cases = [c for c in CASES if c in a.cases]
+    if a.threads < 1 or a.jobs < 1 or (a.segment_ms is not None and a.segment_ms <= 0):
+        raise UserError("--threads and --jobs must be >= 1, --segment-ms > 0")
+    a.dir = os.path.abspath(a.dir or os.path.join(ROOT, "out", "quick", "study") if a.quick else
+                            a.dir or os.path.join(ROOT, "out", "study", "full"))
+    res = os.path.join(ROOT, "docs", "results")
+    a.out = a.out or (os.path.join(a.dir, "study.md") if a.quick else os.path.join(res, "study.md"))
+    a.csv = a.csv or (os.path.join(a.dir, "study.csv") if a.quick else os.path.join(res, "study.csv"))
+    a.fig_dir = a.fig_dir or (os.path.join(a.dir, "figures") if a.quick else os.path.join(res, "study"))
+    for exe in (a.cardem, a.psd):
+        if not os.access(exe, os.X_OK):
+            raise UserError(f"{exe}: not found; build it (bash scripts/build.sh) or give --cardem/--psd")
+    return a
+
+
+def main(argv):
+    a = parse(argv)
+    os.makedirs(a.dir, exist_ok=True)
+    if a.status:
+        status(a)
+        return 0
+    status(a)
+    if a.until == "s2":
+        for case in a.run_order:
+            step_s2(a, case)
+        return 0
+    for case in a.run_order:      # case by case: a stop leaves whole cases behind it
+        s2 = step_s2(a, case)
+        step_run(a, case, s2)
+        step_across(a, case, s2)
+    if a.until == "run":
+        return 0
+    if a.figures:
+        os.makedirs(a.fig_dir, exist_ok=True)
+    for case in a.cases:
+        step_join(a, case)
+        if not read_rec(a, case, "analysis"):
+            log(f"{case}: analysis")
+            step_analyse(a, case)
+    report(a, argv)
+    status(a)
+    return 0
+
+
+if __name__ == "__main__":
+    cli(main, "study.py")
