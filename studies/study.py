@@ -448,6 +448,8 @@ def write_md(a, path, rows, results, argv):
     figs = [p for res in results for p in res.get("figures", [])]
     if results and results[0].get("probes_figure"):
         figs.append(results[0]["probes_figure"])
+    if results:
+        figs += results[0].get("extra_figures", [])
     if figs:
         base = os.path.dirname(os.path.abspath(path))
         lines += [""] + [f"![{os.path.basename(p)}]({os.path.relpath(os.path.abspath(p), base)})" for p in figs]
@@ -460,6 +462,64 @@ def write_md(a, path, rows, results, argv):
     with open(path + ".tmp", "w") as fh:
         fh.write(doc[:i] + block.rstrip("\n") + doc[j:])
     os.replace(path + ".tmp", path)
+
+
+def cell3_figure(a, results):
+    """V at cell 3 (the tissue's centre, probe 3) over the run for every case, and SL there for M, MR."""
+    from cardem.plot import plt
+    em = [r for r in results if r["case"] in fc.EM]
+    fig, axes = plt.subplots(len(results) + len(em), 1, figsize=(9.0, 1.5 * (len(results) + len(em)) + 0.6),
+                             squeeze=False, sharex=True, layout="constrained")
+    axes = axes[:, 0]
+    k = 0
+    for r in results:
+        with open_h5(r["file"]) as f:
+            t = f["probes/3/time_ms"][:]
+            step = max(1, int(round(0.5 / (t[1] - t[0])))) if t.size > 1 else 1
+            traces = [("Vm", "V (mV)", "tab:blue")] + ([("SL", "SL (um)", "tab:green")] if r["case"] in fc.EM else [])
+            for name, ylab, colour in traces:
+                ax = axes[k]
+                ax.plot(t[::step], f[f"probes/3/{name}"][::step], lw=0.6, color=colour)
+                ax.axvline(r["t_s2_ms"], color="0.5", lw=0.6, ls="--")
+                ax.set_ylabel(ylab)
+                ax.set_title(f"{r['case']} ({fc.WHAT[r['case']]}): {name} at cell 3, S2 {r['t_s2_ms']:g} ms (dashed)",
+                             fontsize=8, loc="left")
+                k += 1
+    axes[-1].set_xlabel("t (ms)")
+    return save_fig(a, fig, "cell3")
+
+
+def tip_bars_figure(a, rows):
+    """The tip statistics of every case as bar charts."""
+    from cardem.plot import plt
+    measures = [("tips_10ms", "tips lasting > 10 ms"), ("rotors", "rotors (method B, > 10 ms)"),
+                ("tip_speed_cm_s", "mean tip speed (cm/s)"), ("meander_area_mm2", "meander area of the longest (mm²)")]
+    fig, axes = plt.subplots(1, len(measures), figsize=(11.0, 2.8), layout="constrained")
+    names = [r["case"] for r in rows]
+    for ax, (key, title) in zip(axes, measures):
+        vals = [r[key] if r[key] is not None else 0.0 for r in rows]
+        ax.bar(names, vals, color=["tab:red" if n in fc.EM else "tab:blue" for n in names])
+        ax.set_title(title, fontsize=8)
+        ax.tick_params(axis="x", labelsize=7, rotation=30)
+    return save_fig(a, fig, "tip_stats")
+
+
+def deformed_figure(a, r):
+    """V on the deformed tissue (the cells at their DEM centres, true scale) at four times of the spiral."""
+    from cardem import png as tissue_png
+    t_s2, dur = r["t_s2_ms"], r["duration_ms"]
+    times = [round((t_s2 + k * (dur - t_s2) / 4.0) / SNAPSHOT_MS) * SNAPSHOT_MS for k in range(1, 5)]
+    argv = ["vm", r["file"], "-o", "x.png", "--times", ",".join(f"{t:g}" for t in times), "--deformed",
+            "--magnify", "1", "--title", f"case {r['case']}: V on the deformed tissue (true scale)"]
+    out = None
+    for fig, _ in tissue_png.figures(tissue_png.parse(argv)):
+        out = save_fig(a, fig, f"{r['case']}_vm_deformed")
+    return out
+
+
+def save_fig(a, fig, name):
+    from cardem.plot import save
+    return save(fig, os.path.join(a.fig_dir, f"study_{a.size}_{name}.png"), a.dpi)
 
 
 def report(a, argv):
@@ -475,6 +535,9 @@ def report(a, argv):
         for r in results:   # the spectra for the probes' figure
             r["psd"], r["spectra"] = fc.psd(ns, r["file"], r["window_ms"])
         results[0]["probes_figure"] = fc.probes_figure(ns, results)
+        extra = [cell3_figure(a, results), tip_bars_figure(a, rows)]
+        extra += [deformed_figure(a, r) for r in results if r["case"] == "M"]
+        results[0]["extra_figures"] = [p for p in extra if p]
     write_csv(a.csv, rows)
     write_md(a, a.out, rows, results, argv)
     log(f"wrote {a.out} and {a.csv}")
@@ -494,6 +557,8 @@ def parse(argv):
     ap.add_argument("--quick", action="store_true", help="the quick size: 60 x 30 cells, 300 ms, in out/quick/study")
     ap.add_argument("--until", choices=("s2", "run", "all"), default="all",
                     help="stop after the S2 searches, or after the runs (default: analyse and report too)")
+    ap.add_argument("--reanalyse", action="store_true",
+                    help="analyse the finished runs again (new analysis code) and rewrite the report")
     ap.add_argument("--segment-ms", type=float, help="segment length (default 500 ms full, 60 quick)")
     ap.add_argument("--threads", type=int, default=2, help="threads of each run (default 2)")
     ap.add_argument("--jobs", type=int, default=2, help="S2 trials at once (default 2; threads split among them)")
@@ -547,7 +612,7 @@ def main(argv):
         os.makedirs(a.fig_dir, exist_ok=True)
     for case in a.cases:
         step_join(a, case)
-        if not read_rec(a, case, "analysis"):
+        if a.reanalyse or not read_rec(a, case, "analysis"):
             log(f"{case}: analysis")
             step_analyse(a, case)
     report(a, argv)
