@@ -60,10 +60,10 @@ SEARCH_MECH_EVERY = 1000   # M, MR searches: mechanics every 1000 steps (20 ms);
 SIZES = {
     "full": {"pipeline": "pipelines/tissue/{case}.yaml", "derived": True, "cells": (1200, 400), "D_nS": 600.0,
              "s1_rows": 15, "duration_ms": 4000.0, "window_ms": (1000.0, 3000.0), "observe_ms": 400.0,
-             "segment_ms": 500.0},
+             "segment_ms": 500.0, "conv_ms": 2000.0, "conv_mech_ms": 500.0},
     "quick": {"pipeline": "pipelines/tissue/{case}.yaml", "derived": True, "cells": (60, 30), "D_nS": 55.0,
               "s1_rows": 4, "duration_ms": 300.0, "window_ms": (100.0, 300.0), "observe_ms": 40.0,
-              "segment_ms": 120.0},
+              "segment_ms": 120.0, "conv_ms": 300.0, "conv_mech_ms": 150.0},
 }
 # S2 time windows of the search (t_min, t_max, step, tol; ms). Full: around what the searches
 # of docs/results/tissue_s2.md found with the calibrated cell (E 194, ER 112); M, MR, ER_bosch
@@ -227,34 +227,115 @@ def step_s2(a, case):
     return rec
 
 
-def segments(a, case):
-    """The segment files of a case in time order."""
-    return sorted(glob.glob(os.path.join(case_dir(a, case), "seg_*.h5")),
-                  key=lambda p: float(os.path.basename(p)[4:-3]))
+def segments(a, case, name="run"):
+    """The segment files of a case's run `name` in time order."""
+    prefix = "" if name == "run" else name + "_"
+    files = glob.glob(os.path.join(case_dir(a, case), prefix + "seg_*.h5"))
+    return sorted(files, key=lambda p: float(os.path.basename(p)[len(prefix) + 4:-3]))
 
 
-def step_run(a, case, s2):
-    """The case to the end, in checkpointed segments."""
-    cfg = SIZES[a.size]
-    end = cfg["duration_ms"]
-    seg_ms = a.segment_ms or cfg["segment_ms"]
-    pipe, main, _ = case_plan(a, case, s2["t_s2_ms"], s2["region"])
-    ck = os.path.join(case_dir(a, case), "run.ckpt.h5")
-    walls = read_rec(a, case, "segments") or {"segments": []}
+def run_segments(a, case, name, pipe, sets, end, seg_ms):
+    """Run `name` of a case to end (ms) in checkpointed segments: name.ckpt.h5, [name_]seg_TTTT.h5 and
+    the wall per segment in the record [name_]segments (the main run: run.ckpt.h5, seg_*, segments)."""
+    prefix = "" if name == "run" else name + "_"
+    ck = os.path.join(case_dir(a, case), name + ".ckpt.h5")
+    rec = prefix + "segments"
+    walls = read_rec(a, case, rec) or {"segments": []}
     while True:
         t = checkpoint_time(ck)
         if t >= end - 1e-9:
             return walls
         nxt = min(end, (math.floor(t / seg_ms + 1e-9) + 1) * seg_ms)
-        out = os.path.join(case_dir(a, case), f"seg_{int(round(t)):04d}.h5")
+        out = os.path.join(case_dir(a, case), f"{prefix}seg_{int(round(t)):04d}.h5")
         extra = ["--set", f"time.duration_ms={nxt:g}", "--checkpoint", ck, "--checkpoint-every",
                  f"{CHECKPOINT_MS:g}"] + (["--restore", ck] if t > 0 else [])
-        log(f"{case}: segment {t:g} -> {nxt:g} ms ({left_text(a)})")
+        log(f"{case}: {name} {t:g} -> {nxt:g} ms ({left_text(a)})")
         w0 = time.monotonic()
-        run(cardem_cmd(a, pipe, out, main, *extra), f"{case}: segment {t:g}-{nxt:g} ms")
+        run(cardem_cmd(a, pipe, out, sets, *extra), f"{case}: {name} {t:g}-{nxt:g} ms")
         walls["segments"].append({"from_ms": t, "to_ms": nxt, "wall_s": time.monotonic() - w0, "file": out,
                                   "threads": a.threads})
-        write_rec(a, case, "segments", walls)
+        write_rec(a, case, rec, walls)
+
+
+def step_run(a, case, s2):
+    """The case to the end, in checkpointed segments."""
+    cfg = SIZES[a.size]
+    pipe, main, _ = case_plan(a, case, s2["t_s2_ms"], s2["region"])
+    return run_segments(a, case, "run", pipe, main, cfg["duration_ms"], a.segment_ms or cfg["segment_ms"])
+
+
+# ---- convergence: the same case at dt / 2, and (M, MR) at half the mechanics step ----
+
+def conv_variants(a, case, s2):
+    """{name: (pipeline, sets, end ms)} of the convergence runs of a case."""
+    cfg = SIZES[a.size]
+    pipe, main, across = case_plan(a, case, s2["t_s2_ms"], s2["region"])
+    dt = 0.02
+    quiet = ["output.snapshot_every_ms=0", "output.snapshot_fields=~"]
+    # dt / 2 for the ionic, SAC, myofilament and coupling steps; the mechanics on its own step (its
+    # step leaves the electrics bit for bit the same: strain_source cell), cheap
+    mech = [f"stages.mechanics.every_steps={2 * SEARCH_MECH_EVERY}"] if case in fc.EM else []
+    v = {"conv_dt2": (pipe, main + [f"time.dt_ms={dt / 2:g}"] + quiet + mech, cfg["conv_ms"])}
+    if case in fc.EM:   # the mechanics step halved: 1 ms -> 0.5 ms, over the S1 contraction
+        v["conv_mech2"] = (pipe, main + ["stages.mechanics.every_steps=25"], cfg["conv_mech_ms"])
+    return v, across
+
+
+def step_convergence(a, case, s2):
+    """The convergence runs of a case (resumable), and the plane wave across at dt / 2."""
+    cfg = SIZES[a.size]
+    variants, across = conv_variants(a, case, s2)
+    for name, (pipe, sets, end) in variants.items():
+        run_segments(a, case, name, pipe, sets, end, a.segment_ms or cfg["segment_ms"])
+    if not read_rec(a, case, "conv_dt2_across"):
+        out = os.path.join(a.dir, f"{case}_conv_dt2_across.h5")
+        w0 = time.monotonic()
+        run(cardem_cmd(a, variants["conv_dt2"][0], out, across + ["time.dt_ms=0.01"]), f"{case}: across at dt / 2")
+        write_rec(a, case, "conv_dt2_across", {"file": out, "wall_s": time.monotonic() - w0})
+
+
+def joined(a, case, name):
+    """A variant's segments joined into DIR/CASE_name.h5 (virtual snapshots)."""
+    out = os.path.join(a.dir, f"{case}_{name}.h5")
+    segs = segments(a, case, name)
+    if read_rec(a, case, f"join_{name}") != {"segments": segs} or not os.path.exists(out):
+        run([PY, "-m", "cardem.join", *segs, "-o", out, "--virtual", "--force"], f"{case}: joining {name}")
+        write_rec(a, case, f"join_{name}", {"segments": segs})
+    return out
+
+
+def analyse_convergence(a, case):
+    """CV along and across, DF at the five probes (dt vs dt / 2), fibre strain range (mechanics step vs half)."""
+    cfg = SIZES[a.size]
+    main = os.path.join(a.dir, f"{case}.h5")
+    dt2 = joined(a, case, "conv_dt2")
+    w = (cfg["window_ms"][0], cfg["conv_ms"])
+    out = {"case": case, "window_ms": list(w), "rows": []}
+
+    def row(quantity, unit, ref, half, what):
+        d = None if ref is None or half is None else half - ref
+        out["rows"].append({"quantity": quantity, "unit": unit, "at_step": ref, "at_half_step": half,
+                            "difference": d, "relative": d / ref if d is not None and ref else None, "step": what})
+
+    row("CV along", "cm/s", 100 * fc.cv_along(main)["paper_m_s"], 100 * fc.cv_along(dt2)["paper_m_s"], "dt")
+    across = [os.path.join(a.dir, f"{case}_across.h5"), os.path.join(a.dir, f"{case}_conv_dt2_across.h5")]
+    row("CV across", "cm/s", *(100 * fc.cv_measures(p, "across")["paper_m_s"] for p in across), "dt")
+    d_ref, d_half = probe_dfs(a, main, w), probe_dfs(a, dt2, w)
+    for lab in fc.PROBE_AT:
+        row(f"DF cell {lab}", "Hz", d_ref[lab]["DF_Hz"], d_half[lab]["DF_Hz"], "dt")
+        row(f"1/CL cell {lab}", "Hz", d_ref[lab]["CL_Hz"], d_half[lab]["CL_Hz"], "dt")
+    if case in fc.EM:
+        mech = joined(a, case, "conv_mech2")
+        t1 = cfg["conv_mech_ms"]
+        r_ref = fc.cardem_strain.field_range(main, "fibre_strain", 0.0, t1)[2]
+        r_half = fc.cardem_strain.field_range(mech, "fibre_strain", 0.0, t1)[2]
+        row(f"fibre strain min (0-{t1:g} ms)", "1", r_ref["min"], r_half["min"], "mechanics")
+        row(f"fibre strain max (0-{t1:g} ms)", "1", r_ref["max"], r_half["max"], "mechanics")
+        with open_h5(main) as f, open_h5(mech) as g:   # the electrics do not see the mechanics step
+            n = g["probes/3/Vm"].shape[0]
+            out["electrics_identical"] = bool(np.array_equal(f["probes/3/Vm"][:n], g["probes/3/Vm"][:]))
+    write_rec(a, case, "convergence", out)
+    return out
 
 
 def step_across(a, case, s2):
@@ -353,6 +434,14 @@ def left(a):
                                                                      f"{r:.3g} s/ms ({how})"))
         if not read_rec(a, case, "analysis"):
             rows.append((case, "analyse", 600.0 * k if a.size == "full" else 10.0, "tips, PSD, CV, figures"))
+        if case in a.conv_cases:
+            conv = [("conv_dt2", cfg["conv_ms"], 2.0 if case not in fc.EM else 2.0 * PRIOR_SEARCH_S_PER_MS[case] / r)]
+            if case in fc.EM:
+                conv.append(("conv_mech2", cfg["conv_mech_ms"], 1.5))
+            for name, end, factor in conv:
+                t = checkpoint_time(os.path.join(case_dir(a, case), name + ".ckpt.h5"))
+                if t < end:
+                    rows.append((case, name, (end - t) * r * factor, f"{t:g} of {end:g} ms"))
     return rows
 
 
@@ -427,7 +516,26 @@ def write_csv(path, rows):
     os.replace(path + ".tmp", path)
 
 
-def write_md(a, path, rows, results, argv):
+def convergence_lines(a, conv):
+    """The convergence table: each measure at the study's step and at half of it."""
+    lines = ["", "**Numerical uncertainty** (the same case at half the step; `study_convergence.csv`): "
+             "dt is the ionic, SAC, myofilament and coupling step (0.02 -> 0.01 ms), the mechanics step "
+             "the implicit DEM's (1 -> 0.5 ms).", "",
+             "| case | measure | at the step | at half the step | difference | relative |",
+             "|---|---|---:|---:|---:|---:|"]
+    for c in conv:
+        for r in c["rows"]:
+            nd = 4 if r["unit"] == "1" else 3
+            lines.append(f"| {c['case']} | {r['quantity']} ({r['unit']}), {r['step']} | {fmt(r['at_step'], nd)} | "
+                         f"{fmt(r['at_half_step'], nd)} | {fmt(r['difference'], nd)} | "
+                         f"{fmt(100 * r['relative'], 2) + ' %' if r['relative'] is not None else ''} |")
+        if "electrics_identical" in c:
+            lines.append(f"| {c['case']} | V at cell 3 with the mechanics step halved | | | "
+                         f"{'bit for bit the same' if c['electrics_identical'] else 'DIFFERS'} | |")
+    return lines
+
+
+def write_md(a, path, rows, results, argv, conv=()):
     lines = [BEGIN, "", f"Generated by `studies/study.py {' '.join(argv)}` (do not edit between the markers); "
              f"size {a.size}, runs in `{fc.rel(a.dir)}/`, every number also in `{fc.rel(a.csv)}`.", "",
              "| case | S2 (ms) | outcome | CV along (cm/s) | CV across (cm/s) | DF cell 1, 5 (Hz) | DF spread, "
@@ -445,6 +553,8 @@ def write_md(a, path, rows, results, argv):
             f"{fmt(r['strain_min'], 4)} .. {fmt(r['strain_max'], 4)}" if r["strain_min"] is not None else "—",
             f"{fmt(r['shortening_pct'], 2)} ± {fmt(r['shortening_spread_pct'], 2)}" if r["shortening_pct"] else "—",
             fmt(r["wall_h"], 2), f"{r['cell_steps_per_s']:.3g}" if r["cell_steps_per_s"] else ""]) + " |")
+    if conv:
+        lines += convergence_lines(a, conv)
     figs = [p for res in results for p in res.get("figures", [])]
     if results and results[0].get("probes_figure"):
         figs.append(results[0]["probes_figure"])
@@ -538,8 +648,12 @@ def report(a, argv):
         extra = [cell3_figure(a, results), tip_bars_figure(a, rows)]
         extra += [deformed_figure(a, r) for r in results if r["case"] == "M"]
         results[0]["extra_figures"] = [p for p in extra if p]
+    conv = [c for c in (read_rec(a, case, "convergence") for case in a.conv_cases) if c]
     write_csv(a.csv, rows)
-    write_md(a, a.out, rows, results, argv)
+    if conv:
+        write_csv(a.csv.replace(".csv", "_convergence.csv"),
+                  [{"case": c["case"], **r} for c in conv for r in c["rows"]])
+    write_md(a, a.out, rows, results, argv, conv)
     log(f"wrote {a.out} and {a.csv}")
     return True
 
@@ -559,6 +673,9 @@ def parse(argv):
                     help="stop after the S2 searches, or after the runs (default: analyse and report too)")
     ap.add_argument("--reanalyse", action="store_true",
                     help="analyse the finished runs again (new analysis code) and rewrite the report")
+    ap.add_argument("--convergence", default="E,M",
+                    help="cases run again at dt / 2 (and M, MR at half the mechanics step) for the numerical "
+                         "uncertainty (default E,M: one without, one with MEF; '' for none)")
     ap.add_argument("--segment-ms", type=float, help="segment length (default 500 ms full, 60 quick)")
     ap.add_argument("--threads", type=int, default=2, help="threads of each run (default 2)")
     ap.add_argument("--jobs", type=int, default=2, help="S2 trials at once (default 2; threads split among them)")
@@ -575,6 +692,9 @@ def parse(argv):
     bad = [c for c in a.cases if c not in CASES]
     if bad or not a.cases:
         raise UserError(f"--cases: {', '.join(bad) or 'none'} not among {', '.join(CASES)}")
+    a.conv_cases = [c.strip() for c in a.convergence.split(",") if c.strip()]
+    if [c for c in a.conv_cases if c not in a.cases]:
+        raise UserError(f"--convergence: {a.convergence} must be among --cases {','.join(a.cases)}")
     a.run_order = list(dict.fromkeys(a.cases))   # the runs in the order given; the report in the study's
     a.cases = [c for c in CASES if c in a.cases]
     if a.threads < 1 or a.jobs < 1 or (a.segment_ms is not None and a.segment_ms <= 0):
@@ -606,6 +726,8 @@ def main(argv):
         s2 = step_s2(a, case)
         step_run(a, case, s2)
         step_across(a, case, s2)
+    for case in a.conv_cases:     # then the convergence runs (dt / 2; M, MR: half the mechanics step)
+        step_convergence(a, case, read_rec(a, case, "s2"))
     if a.until == "run":
         return 0
     if a.figures:
@@ -615,6 +737,10 @@ def main(argv):
         if a.reanalyse or not read_rec(a, case, "analysis"):
             log(f"{case}: analysis")
             step_analyse(a, case)
+    for case in a.conv_cases:
+        if a.reanalyse or not read_rec(a, case, "convergence"):
+            log(f"{case}: convergence")
+            analyse_convergence(a, case)
     report(a, argv)
     status(a)
     return 0

@@ -157,7 +157,7 @@ def main(argv):
                 raise UserError(f"{p}: {key} = {m[key]:g}, {a.segments[0]} has {m0[key]:g}; not segments of one run")
     half_dt = 0.5 * float(m0["dt_ms"])
     groups = ["probes/" + k for k in files[0].get("probes", {})]
-    if not a.no_fields:
+    if not a.no_fields and series(files[0], "fields"):   # a run without snapshots has no /fields series
         groups.append("fields")
     spans = {}
     for g in groups:
