@@ -19,6 +19,15 @@ target_compile_definitions(cardem_core PRIVATE _GNU_SOURCE
   CARDEM_INSTALL_PARAMS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/cardem/params")
 target_link_libraries(cardem_core PUBLIC PkgConfig::YAML ${HDF5_C_LIBRARIES} OpenMP::OpenMP_C dl m)
 
+if(CARDEM_SANITIZE)
+  # GCC 12's LeakSanitizer (Debian 12) records a bogus dynamic-TLS range once enough modules whose
+  # libraries carry thread-local storage are dlopen()ed (the dem module's CHOLMOD -> libmetis,
+  # libopenblas, libgfortran) and its leak-check tracer then faults ("Tracer caught signal 11",
+  # fuzz_replay_pipeline over the shipped pipelines). Loaded with the core, their TLS is static.
+  find_library(CARDEM_SANITIZE_CHOLMOD cholmod REQUIRED)
+  target_link_libraries(cardem_core PRIVATE -Wl,--no-as-needed ${CARDEM_SANITIZE_CHOLMOD} -Wl,--as-needed)
+endif()
+
 add_executable(cardem cli.c)
 target_compile_definitions(cardem PRIVATE _GNU_SOURCE CARDEM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(cardem PRIVATE cardem_core)

@@ -17,8 +17,6 @@ if [ "${1:-}" = --sanitize ]; then
   cmake --build "$root/build-asan" -j"$(nproc)"
   cd "$root/build-asan"
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-  # no TLS scan: GCC 12's libasan faults on a bogus dynamic-TLS range after many dlopen()s (scripts/lsan.supp)
-  export LSAN_OPTIONS=use_tls=0:suppressions=$root/scripts/lsan.supp
   export CARDEM_RESIDENT_MODULES=1
   exec ctest --output-on-failure -j2 "$@"
 fi

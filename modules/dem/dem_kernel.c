@@ -924,9 +924,12 @@ int dem_pass_vector_width(const dem_system *s)
  * once), so that unloading the module frees every thread's ring, not only
  * the unloading thread's. */
 #define RING_THREADS 1024
-static _Thread_local double *ring_buf;
-static _Thread_local size_t ring_cap;
-static _Thread_local int ring_slot = -1;
+/* initial-exec: the module's 24 bytes of TLS in the static block glibc keeps for dlopen()ed
+ * objects, reached without a __tls_get_addr call (and no dynamic TLS for leak checkers to walk) */
+#define DEM_TLS _Thread_local __attribute__((tls_model("initial-exec")))
+static DEM_TLS double *ring_buf;
+static DEM_TLS size_t ring_cap;
+static DEM_TLS int ring_slot = -1;
 static double *_Atomic ring_all[RING_THREADS];
 static atomic_int ring_slots;
 
