@@ -4,7 +4,7 @@
     studies/four_cases.py --size small [--jobs 2 --threads 1]          # run, analyse, write docs/results/tissue.md
     studies/four_cases.py --size small --read out/four/small           # analyse existing outputs only
     studies/four_cases.py --size full --dry-run                        # print the cardem commands of the study
-    studies/four_cases.py --size full --jobs 1 --threads 2             # the study (days, see below)
+    studies/four_cases.py --size full --jobs 1 --threads 2             # one go, no resume: use studies/study.py
 
 Per case two runs, written to --dir (default out/four/SIZE): CASE.h5, the
 S1-S2 run, and CASE_across.h5, a plane wave across the fibres on a strip of
@@ -23,7 +23,9 @@ Sizes (docs/results/tissue.md says what each shows):
          and doc in out/quick/four_cases: the study's code path in about a minute, not
          its results.
   How long on 2 cores: small about 35 min (1965 s of runs, docs/results/tissue.md), full
-  days (the real-mass DEM cases 117 h each).
+  about 9 h (M and MR 2.7 h each with the implicit DEM; docs/performance.md) in runs that
+  cannot be resumed: studies/study.py does the full size in checkpointed segments, with
+  the S2 searched per case, and ER_bosch.
   half takes the S2 times of the small pipelines (the S1 wave reaches the S2 band at
   the same time: CV scales with the tissue), full the S2 (time and region) of
   pipelines/tissue/CASE.yaml, searched at full size for E and ER (E: 188 ms on fibres
