@@ -38,6 +38,7 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from types import SimpleNamespace
 
@@ -134,10 +135,18 @@ def run(cmd, what):
     env.setdefault("OMP_WAIT_POLICY", "passive")
     env["PYTHONPATH"] = os.pathsep.join(p for p in (os.path.join(ROOT, "build", "python"), env.get("PYTHONPATH"))
                                         if p)
-    try:
-        p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, env=env)
-    except OSError as e:
-        raise UserError(f"{cmd[0]}: cannot run ({e.strerror})")
+    # os.wait4 instead of subprocess.run: the child's own peak memory (ru_maxrss) comes with its status
+    with tempfile.TemporaryFile("w+") as fo, tempfile.TemporaryFile("w+") as fe:
+        try:
+            child = subprocess.Popen(cmd, stdout=fo, stderr=fe, text=True, cwd=ROOT, env=env)
+        except OSError as e:
+            raise UserError(f"{cmd[0]}: cannot run ({e.strerror})")
+        _, status, usage = os.wait4(child.pid, 0)
+        child.returncode = os.waitstatus_to_exitcode(status)
+        fo.seek(0)
+        fe.seek(0)
+        p = SimpleNamespace(returncode=child.returncode, stdout=fo.read(), stderr=fe.read(),
+                            max_rss_mb=usage.ru_maxrss / 1024.0)
     if p.returncode not in (0, 1) or (p.returncode == 1 and "s2_search" not in " ".join(cmd)):
         lines = [ln for ln in p.stderr.splitlines() if "error" in ln] or p.stderr.splitlines() or ["?"]
         raise UserError(f"{what} failed (exit {p.returncode}): {lines[-1]}")
@@ -251,9 +260,9 @@ def run_segments(a, case, name, pipe, sets, end, seg_ms):
                  f"{CHECKPOINT_MS:g}"] + (["--restore", ck] if t > 0 else [])
         log(f"{case}: {name} {t:g} -> {nxt:g} ms ({left_text(a)})")
         w0 = time.monotonic()
-        run(cardem_cmd(a, pipe, out, sets, *extra), f"{case}: {name} {t:g}-{nxt:g} ms")
+        p = run(cardem_cmd(a, pipe, out, sets, *extra), f"{case}: {name} {t:g}-{nxt:g} ms")
         walls["segments"].append({"from_ms": t, "to_ms": nxt, "wall_s": time.monotonic() - w0, "file": out,
-                                  "threads": a.threads})
+                                  "threads": a.threads, "max_rss_mb": p.max_rss_mb})
         write_rec(a, case, rec, walls)
 
 
@@ -592,6 +601,8 @@ def row_of(a, r, s2):
         "shortening_pct": float(np.mean(sh)) if sh else None,
         "shortening_spread_pct": (max(sh) - min(sh)) if sh else None,
         "wall_h": wall / 3600, "cell_steps_per_s": cells * steps / wall if wall else None,
+        "max_rss_gb": max((s["max_rss_mb"] for s in segs if s.get("max_rss_mb")), default=None) and
+        max(s["max_rss_mb"] for s in segs if s.get("max_rss_mb")) / 1024.0,
     }
 
 
@@ -629,8 +640,8 @@ def write_md(a, path, rows, results, argv, conv=(), sens=()):
              f"size {a.size}, runs in `{fc.rel(a.dir)}/`, every number also in `{fc.rel(a.csv)}`.", "",
              "| case | S2 (ms) | outcome | CV along (cm/s) | CV across (cm/s) | DF cell 1, 5 (Hz) | DF spread, "
              "5 probes (Hz) | 1/CL cell 1, 5 (Hz) | tips > 10 ms | rotors | tip speed (cm/s) | drift x, y (mm) | "
-             "meander (mm²) | fibre strain | shortening (%) | wall (h) | cell-steps/s |",
-             "|---|---:|---|---:|---:|---|---:|---|---:|---:|---:|---|---:|---|---|---:|---:|"]
+             "meander (mm²) | fibre strain | shortening (%) | wall (h) | cell-steps/s | memory (GB) |",
+             "|---|---:|---|---:|---:|---|---:|---|---:|---:|---:|---|---:|---|---|---:|---:|---:|"]
     for r in rows:
         lines.append("| " + " | ".join([
             f"**{r['case']}**", f"{r['t_s2_ms']:g}" + ("" if r["s2_found"] else " (no spiral found)"),
@@ -641,7 +652,8 @@ def write_md(a, path, rows, results, argv, conv=(), sens=()):
             fmt(r["meander_area_mm2"], 1),
             f"{fmt(r['strain_min'], 4)} .. {fmt(r['strain_max'], 4)}" if r["strain_min"] is not None else "—",
             f"{fmt(r['shortening_pct'], 2)} ± {fmt(r['shortening_spread_pct'], 2)}" if r["shortening_pct"] else "—",
-            fmt(r["wall_h"], 2), f"{r['cell_steps_per_s']:.3g}" if r["cell_steps_per_s"] else ""]) + " |")
+            fmt(r["wall_h"], 2), f"{r['cell_steps_per_s']:.3g}" if r["cell_steps_per_s"] else "",
+            fmt(r["max_rss_gb"], 2)]) + " |")
     if conv:
         lines += convergence_lines(a, conv)
     if sens:
