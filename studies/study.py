@@ -555,7 +555,10 @@ def status(a):
         segs = (read_rec(a, case, "segments") or {}).get("segments", [])
         ck = checkpoint_time(os.path.join(case_dir(a, case), "run.ckpt.h5"))
         an = read_rec(a, case, "analysis")
-        print(f"  {case:9s} S2 {'%g ms on %s' % (s2['t_s2_ms'], s2['region']) if s2 else 'not searched':40s} "
+        where = (f"{s2['t_s2_ms']:g} ms on fibres {s2['region']['x_cells'][0]}-{s2['region']['x_cells'][1]}, rows "
+                 f"{s2['region']['y_cells'][0]}-{s2['region']['y_cells'][1]}" + ("" if s2["found"] else " (no spiral)")
+                 if s2 else "not searched")
+        print(f"  {case:9s} S2 {where:44s} "
               f"run at {ck:g} ms ({len(segs)} segments, {sum(s['wall_s'] for s in segs) / 3600:.2f} h)  "
               f"{'analysed' if an else 'not analysed'}")
     rows = left(a)
