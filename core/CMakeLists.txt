@@ -6,7 +6,7 @@ if(NOT CARDEM_GIT_REVISION)
 endif()
 
 add_library(cardem_core SHARED
-  error.c strset.c yaml_tree.c module_loader.c pipeline.c selector.c tissue.c host.c sim.c run.c output.c output_layout.c checkpoint.c h5util.c params.c)
+  error.c strset.c yaml_tree.c module_loader.c pipeline.c selector.c tissue.c host.c sim.c run.c check.c output.c output_layout.c checkpoint.c h5util.c params.c)
 set_target_properties(cardem_core PROPERTIES OUTPUT_NAME cardem VERSION ${PROJECT_VERSION} SOVERSION 0)
 target_include_directories(cardem_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
