@@ -9,7 +9,8 @@ Each trial is `cardem run` of the pipeline with the S2 stimulus (found by
 name) moved to time T, from a checkpoint of the shared S1 part; its
 activation record, counted from S2 on, is classified as block,
 single_wave, transient_reentry, sustained_spiral or unresolved; a scan by
---step then a bisection to --tol find the earliest spiral. Times in ms.
+--step then a bisection to --tol find the earliest spiral (with --jobs J,
+J points at a time: each round shrinks the bracket J + 1 times). Times in ms.
 With --dir DIR the trials live in DIR (kept), each finished one recorded
 in DIR/trial_T.json beside its output, the S1 checkpoint in s1.json: a
 search stopped at any moment and run again with the same arguments loses
@@ -163,17 +164,22 @@ def search(trial, t_min, t_max, step, tol, dt, jobs=1, full_scan=False):
                    note="already a spiral at t-min: the earliest time may be lower; lower --t-min")
         return out
     lo, hi = max(below), first_spiral
-    while hi - lo > tol + 1e-9:
-        mid = snap(0.5 * (lo + hi))
-        if mid <= lo or mid >= hi:
-            break
-        cls = trial(mid)
-        results[mid] = cls
-        out["bisection"].append([mid, cls])
-        if cls == "sustained_spiral":
-            hi = mid
-        else:
-            lo = mid
+    # Bisection with one job; with J jobs, J points at once split the bracket into J + 1
+    # (multisection): each round shrinks it (J + 1) times for the wall time of one trial.
+    n = max(1, jobs)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=n) as ex:
+        while hi - lo > tol + 1e-9:
+            pts = sorted({snap(lo + k * (hi - lo) / (n + 1)) for k in range(1, n + 1)})
+            pts = [p for p in pts if lo < p < hi]
+            if not pts:
+                break
+            for p, cls in zip(pts, ex.map(trial, pts)):
+                results[p] = cls
+                out["bisection"].append([p, cls])
+            spir = [p for p in pts if results[p] == "sustained_spiral"]
+            if spir:
+                hi = spir[0]
+            lo = max([lo] + [p for p in pts if p < hi])
     out.update(found=True, t_s2_ms=hi, bracket=[lo, hi])
     return out
 

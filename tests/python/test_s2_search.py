@@ -97,17 +97,20 @@ stimuli:
 os.mkdir(P("work"))
 fake = os.path.join(HERE, "fake_cardem.py")
 common = ["--observe", 500, "--cardem", fake, "--workdir", P("work")]
-# Found: 250 b, 270 b, then 290 and 310 spiral (two at once); 280 b, 285 spiral -> 285 (tol 5).
+# Found: 250 b, 270 b, then 290 and 310 spiral (two at once); then two points at a time (multisection):
+# 276.66 b, 283.34 b; 285.56 s, 287.78 s -> 285.56, bracket 2.22 ms (tol 5) after two rounds.
 rc, out, err = call("s2_search", P("p.yaml"), "--t-min", 250, "--t-max", 450, "--step", 20, "--tol", 5,
                     "--keep", "--json", "--jobs", 2, "--threads", 1, *common)
 assert rc == 0, err
 r = json.loads(out)
-assert r["found"] and r["t_s2_ms"] == 285.0 and r["bracket"] == [280.0, 285.0], r
-assert r["checkpoint_ms"] == 249 and len(r["trials"]) == 6, r
-assert all(t["t_end_ms"] == t["t_s2_ms"] + 500 for t in r["trials"]), r["trials"]
+assert r["found"] and r["t_s2_ms"] == 285.56 and r["bracket"] == [283.34, 285.56], r
+assert r["bisection"] == [[276.66, "block"], [283.34, "block"], [285.56, "sustained_spiral"],
+                          [287.78, "sustained_spiral"]], r["bisection"]
+assert r["checkpoint_ms"] == 249 and len(r["trials"]) == 8, r
+assert all(abs(t["t_end_ms"] - t["t_s2_ms"] - 500) < 1e-6 for t in r["trials"]), r["trials"]
 kept = r["workdir"]
 log = open(os.path.join(kept, "calls.log")).read().splitlines()
-assert len(log) == 7 and "--checkpoint-every 249" in log[0] and all("--restore" in ln for ln in log[1:]), log
+assert len(log) == 9 and "--checkpoint-every 249" in log[0] and all("--restore" in ln for ln in log[1:]), log
 assert all("stimuli.0.t_ms=" in ln and "stages.analysis.1.t_start_ms=" in ln for ln in log), log
 # The S1 run is alone: threads x jobs; the trials run two at once on their --threads.
 assert log[0].endswith("--threads 2") and all(ln.endswith("--threads 1") for ln in log[1:]), log
@@ -121,14 +124,14 @@ args = ["s2_search", P("p.yaml"), "--t-min", 250, "--t-max", 450, "--step", 20, 
 rc, out, err = call(*args)
 assert rc == 0, err
 first = json.loads(out)
-assert first["workdir"] == res and first["t_s2_ms"] == 285.0, first
+assert first["workdir"] == res and first["t_s2_ms"] == 285.56, first
 n_calls = len(open(os.path.join(res, "calls.log")).read().splitlines())
-assert n_calls == 7, n_calls
+assert n_calls == 9, n_calls
 os.remove(os.path.join(res, "trial_290.json"))
 rc, out, err = call(*args)
 assert rc == 0, err
 again = json.loads(out)
-assert again["t_s2_ms"] == 285.0 and [t["class"] for t in again["trials"]] == [t["class"] for t in first["trials"]], again
+assert again["t_s2_ms"] == 285.56 and [t["class"] for t in again["trials"]] == [t["class"] for t in first["trials"]], again
 log = open(os.path.join(res, "calls.log")).read().splitlines()
 assert len(log) == n_calls + 1 and "stimuli.0.t_ms=290" in log[-1], log[n_calls:]
 bad("s2_search", *args[1:args.index("--observe")], "--observe", 400, *common[2:], want=("recorded with other arguments",))
