@@ -388,8 +388,41 @@ def step_analyse(a, case):
     res["df_probes"] = probe_dfs(a, res["file"], res["window_ms"])
     res.pop("spectra", None)
     res["shortening"] = shortening(res["file"]) if case in fc.EM else None
+    res["extract"] = write_extract(a, case, res)
+    for m in ("A", "B"):   # the tracks live in the extract, not in the record
+        res["tips"][m].pop("long_tracks", None)
     write_rec(a, case, "analysis", res)
     return res
+
+
+def write_extract(a, case, res):
+    """The small HDF5 extract a doc needs when the runs are gone: the probes' traces every 0.25 ms
+    (float32), the activation maps (first activation from t = 0 and from S2), the long tip tracks."""
+    import h5py
+    d = os.path.join(a.fig_dir, "data")
+    os.makedirs(d, exist_ok=True)
+    out = os.path.join(d, f"study_{a.size}_{case}.h5")
+    z = {"compression": "gzip", "compression_opts": 6, "shuffle": True}
+    with open_h5(res["file"]) as f, h5py.File(out + ".tmp", "w") as g:
+        g.attrs["source"] = os.path.abspath(res["file"])
+        g.attrs["made_by"] = "studies/study.py (write_extract)"
+        for lab in f["probes"]:
+            src = f["probes"][lab]
+            t = src["time_ms"][:]
+            k = max(1, int(round(0.25 / (t[1] - t[0])))) if t.size > 1 else 1
+            for name in src:
+                v = src[name][::k]
+                g.create_dataset(f"probes/{lab}/{name}", data=v.astype("f8" if name == "time_ms" else "f4"), **z)
+        for grp in ("activation", "activation@all"):
+            if f"analysis/{grp}/t_first_ms" in f:
+                g.create_dataset(f"activation/{grp}/t_first_ms", data=f[f"analysis/{grp}/t_first_ms"][:]
+                                 .astype("f4"), **z)
+        for m in ("A", "B"):
+            for i, tr in enumerate(res["tips"][m].get("long_tracks", [])):
+                g.create_dataset(f"tips/{m}/track_{i:04d}", data=np.asarray(tr, "f4"), **z)
+            g.attrs[f"tips_{m}_iso_mV"] = res["tips"]["iso_mV"]
+    os.replace(out + ".tmp", out)
+    return out
 
 
 def shortening(path):
