@@ -594,6 +594,17 @@ def status(a):
         print(f"  {case:9s} S2 {where:44s} "
               f"run at {ck:g} ms ({len(segs)} segments, {sum(s['wall_s'] for s in segs) / 3600:.2f} h)  "
               f"{'analysed' if an else 'not analysed'}")
+        if not s2:   # a search under way: its recorded trials
+            done = []
+            for rec in sorted(glob.glob(os.path.join(case_dir(a, case), "s2_r*", "trial_*.json"))):
+                try:
+                    with open(rec) as fh:
+                        t = json.load(fh)
+                    done.append(f"{os.path.basename(os.path.dirname(rec))} {t['t_s2_ms']:g} ms {t['class']}")
+                except (OSError, ValueError, KeyError):
+                    done.append(f"{rec}: unreadable")
+            if done:
+                print(f"            search so far: {'; '.join(done)}")
     rows = left(a)
     for case, step, s, how in rows:
         print(f"  left: {case:9s} {step:8s} {s / 3600:6.2f} h  ({how})")
