@@ -462,6 +462,8 @@ SENS_MECH = ["stages.mechanics.scheme=implicit", "stages.mechanics.every_steps=5
 def sens_runs(a):
     """[(name, case, --set list)] of the sensitivity runs, the baselines first."""
     runs = [(f"{case}_base", case, []) for case in ("E", "M")]
+    # another draw of the fibres' random offsets (tissue.seed; the layout's own uncertainty)
+    runs += [(f"{case}_seed2", case, ["tissue.seed=2"]) for case in ("E", "M")]
     for key, path, base, factors, cases, _ in SENSITIVITY:
         for case in cases:
             for f in factors:
@@ -521,7 +523,8 @@ def sensitivity_lines(sens):
             ("tip_speed_cm_s", "tip speed (cm/s)", 1), ("strain_min", "fibre strain min", 4),
             ("strain_max", "fibre strain max", 4)]
     lines = ["", "**Sensitivity** (one at a time on the small tissue, 300 x 100 cells, D 55 nS, the small "
-             "pipelines' S2; M with the real-mass implicit DEM; `study_sensitivity.csv`):", "",
+             "pipelines' S2; M with the real-mass implicit DEM; `seed2`: another draw of the fibre offsets; "
+             "`study_sensitivity.csv`):", "",
              "| run | " + " | ".join(k[1] for k in keys) + " |", "|---|" + "---:|" * len(keys)]
     for r in sens:
         cells = []
