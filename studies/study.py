@@ -704,6 +704,13 @@ def write_md(a, path, rows, results, argv, conv=(), sens=()):
             f"{fmt(r['shortening_pct'], 2)} ± {fmt(r['shortening_spread_pct'], 2)}" if r["shortening_pct"] else "—",
             fmt(r["wall_h"], 2), f"{r['cell_steps_per_s']:.3g}" if r["cell_steps_per_s"] else "",
             fmt(r["max_rss_gb"], 2)]) + " |")
+    walls = [r["wall_h"] for r in rows if r["wall_h"]]
+    if walls:
+        lines += ["", f"Wall time of the runs ({SIZES[a.size]['duration_ms'] / 1000:g} s of tissue per case, {a.threads} threads): "
+                  + ", ".join(f"{r['case']} {fmt(r['wall_h'], 2)} h" for r in rows if r["wall_h"])
+                  + f"; {sum(walls):.1f} h for the {len(walls)} cases, against the study's 336 h (two weeks) on "
+                  f"8 threads for 4 s of one case. Searches, convergence and sensitivity runs are not in these "
+                  f"numbers (their walls are in the records under `{fc.rel(a.dir)}/`)."]
     if conv:
         lines += convergence_lines(a, conv)
     if sens:
