@@ -637,7 +637,8 @@ def row_of(a, r, s2):
         "cv_along_cm_s": 100 * r["cv_along"]["paper_m_s"], "cv_along_fit_cm_s": 100 * r["cv_along"]["fit_axis_m_s"],
         "cv_across_cm_s": 100 * r["cv_across"]["paper_m_s"],
         "cv_across_fit_cm_s": 100 * r["cv_across"]["fit_axis_m_s"],
-        "df_cell1_hz": r["df_probes"].get("1", {}).get("DF_Hz"), "df_cell5_hz": r["df_probes"].get("5", {}).get("DF_Hz"),
+        "df_cell1_hz": r["df_probes"].get("1", {}).get("DF_Hz"),
+        "df_cell5_hz": r["df_probes"].get("5", {}).get("DF_Hz"),
         "df_probe_spread_hz": (max(dfs) - min(dfs)) if dfs else None,
         "cl_rate_cell1_hz": r["df_probes"].get("1", {}).get("CL_Hz"),
         "cl_rate_cell5_hz": r["df_probes"].get("5", {}).get("CL_Hz"),
@@ -706,7 +707,8 @@ def write_md(a, path, rows, results, argv, conv=(), sens=()):
             fmt(r["max_rss_gb"], 2)]) + " |")
     walls = [r["wall_h"] for r in rows if r["wall_h"]]
     if walls:
-        lines += ["", f"Wall time of the runs ({SIZES[a.size]['duration_ms'] / 1000:g} s of tissue per case, {a.threads} threads): "
+        per_case = SIZES[a.size]["duration_ms"] / 1000
+        lines += ["", f"Wall time of the runs ({per_case:g} s of tissue per case, {a.threads} threads): "
                   + ", ".join(f"{r['case']} {fmt(r['wall_h'], 2)} h" for r in rows if r["wall_h"])
                   + f"; {sum(walls):.1f} h for the {len(walls)} cases, against the study's 336 h (two weeks) on "
                   f"8 threads for 4 s of one case. Searches, convergence and sensitivity runs are not in these "
