@@ -36,7 +36,7 @@ static const char usage[] =
     "  --quiet                 no progress line\n"
     "  --verbose               module debug messages\n"
     "  --check-every-step      look for NaN, infinity and states outside their physical range\n"
-    "                          after every step (default: at every flush; docs/reliability.md)\n"
+    "                          after every step (default: every 1 ms of simulated time; docs/reliability.md)\n"
     "  --predict-ms MS         check: run the first MS of the pipeline (output to a scratch file,\n"
     "                          deleted) and print the whole run's projected wall time\n";
 

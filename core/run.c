@@ -148,6 +148,12 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
     long flush_every = cdm_steps_of(p->output.flush_every_ms > 0 ? p->output.flush_every_ms : 100, dt);
     if (flush_every < 1)
         flush_every = 1;
+    /* the fault check (check.c): every step with --check-every-step, else
+     * every CDM_CHECK_EVERY_MS of simulated time and at every flush (about
+     * 1 % of a CRN-family tissue step, docs/reliability.md) */
+    long check_every = sim->opt.check_every_step ? 1 : cdm_steps_of(CDM_CHECK_EVERY_MS, dt);
+    if (check_every < 1)
+        check_every = 1;
     long ckpt_every = cdm_steps_of(sim->opt.checkpoint_every_ms, dt);
     long ckpt_step = -1; /* step of the last checkpoint written */
     int tty = isatty(2) && !sim->opt.quiet;
@@ -195,7 +201,7 @@ int cdm_sim_run(cdm_sim *sim, cdm_err *err)
             cdm_errf(err, rc, "%s: %s while writing output", sim->output_path, cdm_strerror(rc));
         int last_step = sim->step == end_step;
         int flush_now = sim->step % flush_every == 0 || last_step;
-        if (!rc && (flush_now || sim->opt.check_every_step))
+        if (!rc && (flush_now || sim->step % check_every == 0))
             rc = cdm_sim_check_states(sim, tn, 0, err);
         if (!rc && flush_now && sim->out) {
             /* the analysis results as they stand go with every flush, so a

@@ -22,7 +22,7 @@ typedef struct {
     const char *restore_file;  /**< checkpoint to start from, or NULL */
     int quiet;                 /**< no progress, only errors and the summary */
     int verbose;               /**< debug log from modules */
-    int check_every_step;      /**< NaN check of fields and states after every step (else at flushes) */
+    int check_every_step;      /**< fault check (NaN, ranges) after every step (else every 1 ms and at flushes) */
     double predict_ms;         /**< check: time a sample of this many ms and project the run (0: no) */
 } cdm_run_options;
 

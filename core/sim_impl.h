@@ -130,6 +130,8 @@ int cdm_initial_state_apply(cdm_instance *in, cdm_err *err);
  *  at_start (the state the run starts from): CARDEM_ESTATE naming the file
  *  it came from. 0 when all is well. */
 int cdm_sim_check_states(cdm_sim *sim, double t_ms, int at_start, cdm_err *err);
+/** Simulated time between two fault checks without --check-every-step (ms). */
+#define CDM_CHECK_EVERY_MS 1.0
 /** Restore fields, module states and the step counter from path. */
 int cdm_checkpoint_read(cdm_sim *sim, const char *path, cdm_err *err);
 

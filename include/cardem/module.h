@@ -149,8 +149,9 @@ typedef struct {
  * -INFINITY / INFINITY where a side is unbounded) and return 1, or return 0
  * when the state has no range. A gate is a fraction of channels: [0, 1]; a
  * concentration cannot be negative: [0, INFINITY). The core checks every
- * bounded state wherever it checks for NaN (each flush, or each step with
- * `cardem run --check-every-step`) and stops the run naming the module,
+ * bounded state wherever it checks for NaN (every 1 ms of simulated time and
+ * each flush, or each step with `cardem run --check-every-step`) and stops
+ * the run naming the module,
  * state, cell, value and time when one lies beyond a bound by more than
  * 1e-9 (1 + |bound|) (round-off of an exact scheme stays far inside that).
  */

@@ -257,8 +257,9 @@ PY
 numeric_faults)
   # A module parameter set that blows up (test_passive: explicit Euler with
   # dt g/C = 2e7): the NaN or infinity is named with its module, state, cell
-  # and time; at the first flush by default, within one step with
-  # --check-every-step; the output up to it stays readable.
+  # and time; within 1 ms of simulated time by default (the check runs every
+  # 1 ms), within one step with --check-every-step; the output up to it stays
+  # readable.
   mods="$(dirname "$cardem")/../tests/modules"
   cat > "$tmp/blow.yaml" <<YAML
 tissue: {layout: cells, count: 3}
@@ -282,7 +283,7 @@ YAML
     else
       want="ionic:test_passive: state 'V' = [0-9.]+ mV at cell 0 by t = [0-9.]+ ms is outside its physical range \[-30, 30\]"
     fi
-    for mode in flush step; do
+    for mode in default step; do
       extra=(); [ $mode = step ] && extra=(--check-every-step)
       "$cardem" run "$tmp/$case.yaml" --module-path "$mods" --quiet "${extra[@]}" 2> "$tmp/err"; rc=$?
       [ $rc -eq 1 ] || fail "$case $mode: exit $rc, expected 1: $(cat "$tmp/err")"
@@ -297,8 +298,8 @@ with h5py.File(path, "r") as f:
 assert abs(time[-1] - t) < 1e-9, (time[-1], t)
 bad = ~np.isfinite(v) if case == "blow" else np.abs(v) > 30
 first_bad = np.flatnonzero(bad)[0]
-if mode == "flush":
-    assert t == 100.0, t                   # the first flush
+if mode == "default":                      # the first 1 ms check after the fault
+    assert abs(t - round(t)) < 1e-9 and 0 <= t - time[first_bad] < 1.0, (t, time[first_bad])
 else:
     assert first_bad == v.size - 1, (first_bad, v.size)  # caught on the step it happened
 print(case, mode, "caught at", t, "ms; first bad sample at", time[first_bad], "ms")
