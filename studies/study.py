@@ -667,6 +667,73 @@ def write_csv(path, rows):
     os.replace(path + ".tmp", path)
 
 
+# The study's qualitative findings as comparisons of two cases: (finding, measure, case, relation,
+# other case). "<" and ">": the first must differ from the second by more than the uncertainty;
+# "~": they must agree within it.
+FINDINGS = [
+    ("MEF slows conduction in normal tissue", "cv_along_cm_s", "M", "<", "E"),
+    ("MEF barely changes conduction with AF remodelling", "cv_along_cm_s", "MR", "~", "ER"),
+    ("AF remodelling with AF3 does not reduce the CV", "cv_along_cm_s", "ER", "~", "E"),
+    ("AF remodelling after Bosch reduces the CV", "cv_along_cm_s", "ER_bosch", "<", "E"),
+    ("MEF lowers the dominant frequency (control)", "df_cell1_hz", "M", "<", "E"),
+    ("MEF lowers the dominant frequency (AF3)", "df_cell1_hz", "MR", "<", "ER"),
+    ("MEF raises the tip speed (control)", "tip_speed_cm_s", "M", ">", "E"),
+    ("MEF raises the tip speed (AF3)", "tip_speed_cm_s", "MR", ">", "ER"),
+    ("MEF raises the meander area (control)", "meander_area_mm2", "M", ">", "E"),
+    ("MEF raises the meander area (AF3)", "meander_area_mm2", "MR", ">", "ER"),
+    ("MEF destabilises the spiral: more tips (control)", "tips_10ms", "M", ">", "E"),
+    ("MEF destabilises the spiral: more tips (AF3)", "tips_10ms", "MR", ">", "ER"),
+    ("AF remodelling stabilises the spiral: fewer tips", "tips_10ms", "ER", "<", "E"),
+    ("AF remodelling reduces contraction", "shortening_pct", "MR", "<", "M"),
+    ("AF remodelling reduces the strain drastically", "strain_range", "MR", "<", "M"),
+]
+
+
+def uncertainty(measure, x, y, rows_by, conv):
+    """The uncertainty a comparison of two values of a measure is judged against, and its source.
+    CV: the largest relative change at dt/2 (convergence), at least 1 %; DF: the larger spread across
+    the five probes of the two cases or the largest change at dt/2, at least 0.1 Hz; counts: 1; the
+    rest (tip speed, meander, strain, shortening): 10 % of the larger value, a judgement (no estimate)."""
+    if measure == "cv_along_cm_s":
+        cv = [abs(r["relative"]) for c in conv for r in c["rows"]
+              if r["quantity"].startswith("CV") and r["relative"] is not None]
+        f = max(cv + [0.01])
+        src = f"{100 * f:.2g} % (largest CV change at dt/2 {100 * max(cv):.2g} %, at least 1 %)" if cv else "1 %"
+        return f * max(abs(x), abs(y)), src
+    if measure == "df_cell1_hz":
+        spread = [rows_by[c]["df_probe_spread_hz"] or 0.0 for c in rows_by]
+        dd = [abs(r["difference"]) for c in conv for r in c["rows"]
+              if r["quantity"].startswith("DF") and r["difference"] is not None]
+        u = max(spread + dd + [0.1])
+        return u, f"{u:.2g} Hz (probe spread, dt/2)"
+    if measure == "tips_10ms":
+        return 1.0, "1 tip"
+    return 0.1 * max(abs(x), abs(y)), "10 % (judgement)"
+
+
+def findings_lines(rows, conv):
+    """Each of the study's findings: reproduced, not reproduced, or not decidable, with the numbers."""
+    by = {r["case"]: dict(r, strain_range=(r["strain_max"] - r["strain_min"])
+                          if r.get("strain_min") is not None and r.get("strain_max") is not None else None)
+          for r in rows}
+    lines = ["", "**The study's findings** (each a comparison of two cases; reproduced when the difference "
+             "exceeds the uncertainty in the stated direction, or agrees within it for ~):", "",
+             "| finding | measure | cases | values | uncertainty | here |", "|---|---|---|---|---|---|"]
+    for text, m, c1, rel, c2 in FINDINGS:
+        if c1 not in by or c2 not in by or by[c1].get(m) is None or by[c2].get(m) is None:
+            lines.append(f"| {text} | {m} | {c1} {rel} {c2} | — | — | not decidable (a case or value missing) |")
+            continue
+        x, y = float(by[c1][m]), float(by[c2][m])
+        if not (math.isfinite(x) and math.isfinite(y)):
+            lines.append(f"| {text} | {m} | {c1} {rel} {c2} | {x:.4g}, {y:.4g} | — | not decidable |")
+            continue
+        u, src = uncertainty(m, x, y, by, conv)
+        ok = {"<": x < y - u, ">": x > y + u, "~": abs(x - y) <= u}[rel]
+        lines.append(f"| {text} | {m} | {c1} {rel} {c2} | {x:.4g} vs {y:.4g} | {src} | "
+                     f"{'reproduced' if ok else '**not reproduced**'} |")
+    return lines
+
+
 def convergence_lines(a, conv):
     """The convergence table: each measure at the study's step and at half of it."""
     lines = ["", "**Numerical uncertainty** (the same case at half the step; `study_convergence.csv`): "
@@ -713,6 +780,7 @@ def write_md(a, path, rows, results, argv, conv=(), sens=()):
                   + f"; {sum(walls):.1f} h for the {len(walls)} cases, against the study's 336 h (two weeks) on "
                   f"8 threads for 4 s of one case. Searches, convergence and sensitivity runs are not in these "
                   f"numbers (their walls are in the records under `{fc.rel(a.dir)}/`)."]
+    lines += findings_lines(rows, conv)
     if conv:
         lines += convergence_lines(a, conv)
     if sens:
