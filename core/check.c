@@ -2,8 +2,9 @@
  * stage and every field finite, and every state with a physical range
  * (ABI 1.4 state_range) inside it. One parallel, vectorised pass over all
  * arrays; only a failure pays for the serial scan that names the first
- * bad value (module, state, cell, value, time). run.c calls it at every
- * flush (or every step), sim.c once on the state a run starts from. */
+ * bad value (module, state, cell, value, time). run.c calls it every
+ * CDM_CHECK_EVERY_MS of simulated time and at every flush (or every step
+ * with --check-every-step), sim.c once on the state a run starts from. */
 #include <float.h>
 #include <math.h>
 #include <omp.h>

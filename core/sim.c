@@ -499,10 +499,8 @@ static int checkpoint_options(cdm_sim *sim, cdm_err *err)
 
 /* ---- build -------------------------------------------------------------- */
 
-/* Threads: --threads, else OMP_NUM_THREADS (its first number: OpenMP 5.2,
- * section 21.1.2, allows a list per nesting level), else every core. */
 /* The physical range of each published state (ABI 1.4 state_range; none
- * for older modules), checked with the NaNs in run.c. A range the module
+ * for older modules), checked with the NaNs in check.c. A range the module
  * gets wrong (min > max, NaN) is the module's fault, named at build time. */
 static int state_ranges(cdm_instance *in, cdm_err *err)
 {
@@ -511,7 +509,7 @@ static int state_ranges(cdm_instance *in, cdm_err *err)
     if (!in->state_range)
         return cdm_errf(err, CARDEM_ENOMEM, "out of memory");
     for (size_t a = 0; a < in->n_states; a++) {
-        double lo = -INFINITY, hi = INFINITY;
+        double lo, hi;
         if (d->abi_minor < 4 || !d->state_range || !d->state_range(in->inst, a, &lo, &hi))
             lo = -INFINITY, hi = INFINITY;
         else if (!(lo <= hi))
@@ -523,6 +521,8 @@ static int state_ranges(cdm_instance *in, cdm_err *err)
     return 0;
 }
 
+/* Threads: --threads, else OMP_NUM_THREADS (its first number: OpenMP 5.2,
+ * section 21.1.2, allows a list per nesting level), else every core. */
 static int thread_count(const cdm_run_options *opt, int *threads, cdm_err *err)
 {
     *threads = opt->threads > 0 ? opt->threads : omp_get_num_procs();

@@ -125,7 +125,7 @@ size_t cdm_sim_local_index(const cdm_instance *in, size_t cell);
 int cdm_checkpoint_write(cdm_sim *sim, const char *path, cdm_err *err);
 /** Give an instance the state named by its spec's initial_state. */
 int cdm_initial_state_apply(cdm_instance *in, cdm_err *err);
-/** NaN, infinity or a physical-range violation in any state of a physical
+/** (check.c) NaN, infinity or a physical-range violation in any state of a physical
  *  stage or any field: CARDEM_ENUMERIC naming module, state, cell and time;
  *  at_start (the state the run starts from): CARDEM_ESTATE naming the file
  *  it came from. 0 when all is well. */

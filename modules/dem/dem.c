@@ -998,6 +998,10 @@ static int dem_step_op(void *inst, double t_ms, double dt_ms)
     return write_fields(m, t_end);
 }
 
+/* The most arrays dem_states publishes: 11 per body, 3 accelerations of
+ * the implicit scheme, 2 per bond. */
+#define DEM_MAX_STATES 16
+
 static size_t dem_states(void *inst, cardem_state_array *out)
 {
     dem_inst *m = inst;
@@ -1011,7 +1015,8 @@ static size_t dem_states(void *inst, cardem_state_array *out)
         {"fx", "pN", s->fx},       {"fy", "pN", s->fy},       {"torque", "pN um", s->torque},
         {"L", "um", m->L_cur},     {"r", "um", m->r_cur},
     };
-    size_t nbody = sizeof body / sizeof body[0], k = 0; /* dem_state_range numbers them too */
+    size_t nbody = sizeof body / sizeof body[0], k = 0;
+    _Static_assert(sizeof body / sizeof body[0] + 3 + 2 <= DEM_MAX_STATES, "dem_state_range's array is too short");
     for (size_t i = 0; i < nbody; i++, k++)
         if (out)
             out[k] = (cardem_state_array){body[i].name, body[i].unit, body[i].data, m->n, 1};
@@ -1031,19 +1036,22 @@ static size_t dem_states(void *inst, cardem_state_array *out)
     return k;
 }
 
-/* Physical ranges (ABI 1.4), numbered as dem_states: the clump length L
- * and disc radius r are positive (a clump is never turned inside out) and
- * a bond is broken or not; poses, velocities, forces are unbounded. */
+/* Physical ranges (ABI 1.4), found by the names dem_states gives its
+ * arrays: the clump length L and disc radius r are positive (a clump is
+ * never turned inside out) and a bond is broken or not; poses, velocities,
+ * forces are unbounded. */
 static int dem_state_range(void *inst, size_t a, double *min_value, double *max_value)
 {
-    const dem_inst *m = inst;
-    const size_t i_L = 9, i_r = 10, i_broken = 11 + (m->imp ? 3 : 0) + 1;
-    if (a == i_L || a == i_r) {
+    cardem_state_array arr[DEM_MAX_STATES];
+    if (a >= dem_states(inst, arr))
+        return 0;
+    const char *name = arr[a].name;
+    if (strcmp(name, "L") == 0 || strcmp(name, "r") == 0) {
         *min_value = 0.0;
         *max_value = INFINITY;
         return 1;
     }
-    if (m->nb && a == i_broken) {
+    if (strcmp(name, "bond_broken") == 0) {
         *min_value = 0.0;
         *max_value = 1.0;
         return 1;
