@@ -37,7 +37,6 @@ import json
 import math
 import os
 import subprocess
-import sys
 import tempfile
 import time
 from types import SimpleNamespace
@@ -46,7 +45,7 @@ import numpy as np
 
 import four_cases as fc
 from cardem import psd as cardem_psd
-from cardem.cli import Parser, UserError, cli, json_clean
+from cardem.cli import Parser, UserError, cli, read_json, write_json
 from cardem.io import open_h5
 
 ROOT = fc.ROOT
@@ -99,22 +98,13 @@ def rec_path(a, case, name):
 
 
 def read_rec(a, case, name):
-    p = rec_path(a, case, name)
-    if not os.path.exists(p):
-        return None
-    try:
-        with open(p) as fh:
-            return json.load(fh)
-    except (OSError, ValueError) as e:
-        raise UserError(f"{p}: unreadable record ({e}); delete it to redo that step")
+    return read_json(rec_path(a, case, name))
 
 
 def write_rec(a, case, name, rec):
     p = rec_path(a, case, name)
     os.makedirs(os.path.dirname(p), exist_ok=True)
-    with open(p + ".tmp", "w") as fh:
-        json.dump(json_clean(rec), fh, indent=1)
-    os.replace(p + ".tmp", p)
+    write_json(p, rec)
 
 
 def checkpoint_time(path):
@@ -486,13 +476,10 @@ def step_sensitivity(a):
     for name, case, sets in sens_runs(a):
         rec = os.path.join(d, name + ".json")
         path = os.path.join(d, name + ".h5")
-        old = None
-        if os.path.exists(rec):
-            with open(rec) as fh:
-                old = json.load(fh)
-            if not a.reanalyse:
-                out.append(old)
-                continue
+        old = read_json(rec)
+        if old and not a.reanalyse:
+            out.append(old)
+            continue
         pipe, main, _ = fc.plan(ns, case)
         if old and os.path.exists(path):
             wall = old["wall_s"]
@@ -522,9 +509,7 @@ def step_sensitivity(a):
         if case in fc.EM:
             fs = fc.cardem_strain.field_range(path, "fibre_strain")[2]
             r.update({"strain_min": fs["min"], "strain_max": fs["max"]})
-        with open(rec + ".tmp", "w") as fh:
-            json.dump(json_clean(r), fh, indent=1)
-        os.replace(rec + ".tmp", rec)
+        write_json(rec, r)
         out.append(r)
     return out
 
@@ -617,10 +602,9 @@ def status(a):
             done = []
             for rec in sorted(glob.glob(os.path.join(case_dir(a, case), "s2_r*", "trial_*.json"))):
                 try:
-                    with open(rec) as fh:
-                        t = json.load(fh)
+                    t = read_json(rec)
                     done.append(f"{os.path.basename(os.path.dirname(rec))} {t['t_s2_ms']:g} ms {t['class']}")
-                except (OSError, ValueError, KeyError):
+                except (UserError, KeyError, TypeError):
                     done.append(f"{rec}: unreadable")
             if done:
                 print(f"            search so far: {'; '.join(done)}")

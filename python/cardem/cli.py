@@ -5,6 +5,7 @@ option); only a tool's main(), run through cli(), turns it into one line on
 stderr and exit status 2.
 """
 import argparse
+import json
 import math
 import os
 import sys
@@ -55,6 +56,24 @@ def json_clean(v):
     if isinstance(v, float) and not math.isfinite(v):
         return None
     return v
+
+
+def write_json(path, doc):
+    """doc (json_clean'ed) to path, atomically: a reader sees the old file or the new, never half of one."""
+    with open(path + ".tmp", "w") as fh:
+        json.dump(json_clean(doc), fh, indent=1)
+    os.replace(path + ".tmp", path)
+
+
+def read_json(path):
+    """The JSON document at path, or None when there is none; UserError when it cannot be read."""
+    if not os.path.exists(path):
+        return None
+    try:
+        with open(path) as fh:
+            return json.load(fh)
+    except (OSError, ValueError) as e:
+        raise UserError(f"{path}: unreadable record ({e}); delete it to redo what it records")
 
 
 def fmt(v, nd=4):

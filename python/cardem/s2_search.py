@@ -30,7 +30,7 @@ import time
 import numpy as np
 
 from ._bin import find_binary
-from .cli import Parser, UserError, cli, json_clean
+from .cli import Parser, UserError, cli, json_clean, read_json, write_json
 from .io import end_time_ms, format_version, open_h5, read_activation, read_tissue, stimuli
 from .pipeline import apply_set, find_stimulus, load_pipeline, number, pipeline_of_output
 
@@ -255,13 +255,9 @@ class Runner:
         if not self.a.dir:
             return None
         path = self.record_path(name)
-        if not os.path.exists(path):
+        rec = read_json(path)
+        if rec is None:
             return None
-        try:
-            with open(path) as fh:
-                rec = json.load(fh)
-        except (OSError, ValueError) as e:
-            raise UserError(f"{path}: unreadable record ({e}); delete it to rerun that run")
         if rec.get("key") != key:
             raise UserError(f"{path}: recorded with other arguments ({rec.get('key')}); use another --dir, or "
                             f"delete it to rerun")
@@ -271,10 +267,7 @@ class Runner:
         """Write a finished run's record atomically (resumable --dir only)."""
         if not self.a.dir:
             return
-        path = self.record_path(name)
-        with open(path + ".tmp", "w") as fh:
-            json.dump(json_clean({"key": key, **rec}), fh, indent=1)
-        os.replace(path + ".tmp", path)
+        write_json(self.record_path(name), {"key": key, **rec})
 
     def record_key(self, **extra):
         """What a trial's result depends on, to refuse a record of other arguments."""
