@@ -47,6 +47,7 @@ import four_cases as fc
 from cardem import psd as cardem_psd
 from cardem.cli import Parser, UserError, cli, read_json, write_json
 from cardem.io import open_h5
+from cardem.pipeline import load_pipeline, number
 
 ROOT = fc.ROOT
 PY = "/usr/bin/python3"
@@ -107,6 +108,15 @@ def write_rec(a, case, name, rec):
     write_json(p, rec)
 
 
+def seg_prefix(name):
+    """File prefix of a run's segments and records: none for the main run, "name_" for a variant."""
+    return "" if name == "run" else name + "_"
+
+
+def ckpt_path(a, case, name="run"):
+    return os.path.join(case_dir(a, case), name + ".ckpt.h5")
+
+
 def checkpoint_time(path):
     """t_ms of a checkpoint, or 0 when there is none."""
     if not os.path.exists(path):
@@ -119,8 +129,9 @@ def log(msg):
     print(f"study.py {time.strftime('%H:%M:%S')}: {msg}", flush=True)
 
 
-def run(cmd, what):
-    """Run a command from the source tree; UserError naming what with its last error line."""
+def run(cmd, what, ok=(0,)):
+    """Run a command from the source tree; UserError naming what with its last error line unless its exit
+    status is in ok."""
     env = dict(os.environ)
     env.setdefault("OMP_WAIT_POLICY", "passive")
     env["PYTHONPATH"] = os.pathsep.join(p for p in (os.path.join(ROOT, "build", "python"), env.get("PYTHONPATH"))
@@ -137,7 +148,7 @@ def run(cmd, what):
         fe.seek(0)
         p = SimpleNamespace(returncode=child.returncode, stdout=fo.read(), stderr=fe.read(),
                             max_rss_mb=usage.ru_maxrss / 1024.0)
-    if p.returncode not in (0, 1) or (p.returncode == 1 and "s2_search" not in " ".join(cmd)):
+    if p.returncode not in ok:
         lines = [ln for ln in p.stderr.splitlines() if "error" in ln] or p.stderr.splitlines() or ["?"]
         raise UserError(f"{what} failed (exit {p.returncode}): {lines[-1]}")
     return p
@@ -151,9 +162,11 @@ def region_of(frac, nx, ny):
                                                                                int(round(y1 * ny))]}
 
 
+fc.SIZES.update({"study_" + name: cfg for name, cfg in SIZES.items()})   # four_cases.plan reads them there
+
+
 def fc_args(a, case, t_s2):
     """The namespace four_cases.plan reads, for this size and S2 time."""
-    fc.SIZES["study_" + a.size] = {k: v for k, v in SIZES[a.size].items()}
     return SimpleNamespace(size="study_" + a.size, s2={case: t_s2}, duration=None, coarse_dem=False)
 
 
@@ -208,7 +221,7 @@ def step_s2(a, case):
             cmd += ["--set", s]
         log(f"{case}: S2 search on fibres {region['x_cells']}, rows {region['y_cells']}, "
             f"{t_min:g}-{t_max:g} ms")
-        p = run(cmd, f"{case}: the S2 search")
+        p = run(cmd, f"{case}: the S2 search", ok=(0, 1))   # 1: searched, no spiral found
         r = json.loads(p.stdout)
         tried.append({"region": region, "found": r["found"], "t_s2_ms": r.get("t_s2_ms"), "bracket": r.get("bracket"),
                       "note": r.get("note"), "trials": [{k2: t[k2] for k2 in ("t_s2_ms", "class", "wall_s")}
@@ -228,7 +241,7 @@ def step_s2(a, case):
 
 def segments(a, case, name="run"):
     """The segment files of a case's run `name` in time order."""
-    prefix = "" if name == "run" else name + "_"
+    prefix = seg_prefix(name)
     files = glob.glob(os.path.join(case_dir(a, case), prefix + "seg_*.h5"))
     return sorted(files, key=lambda p: float(os.path.basename(p)[len(prefix) + 4:-3]))
 
@@ -236,8 +249,8 @@ def segments(a, case, name="run"):
 def run_segments(a, case, name, pipe, sets, end, seg_ms):
     """Run `name` of a case to end (ms) in checkpointed segments: name.ckpt.h5, [name_]seg_TTTT.h5 and
     the wall per segment in the record [name_]segments (the main run: run.ckpt.h5, seg_*, segments)."""
-    prefix = "" if name == "run" else name + "_"
-    ck = os.path.join(case_dir(a, case), name + ".ckpt.h5")
+    prefix = seg_prefix(name)
+    ck = ckpt_path(a, case, name)
     rec = prefix + "segments"
     walls = read_rec(a, case, rec) or {"segments": []}
     while True:
@@ -266,10 +279,10 @@ def step_run(a, case, s2):
 # ---- convergence: the same case at dt / 2, and (M, MR) at half the mechanics step ----
 
 def conv_variants(a, case, s2):
-    """{name: (pipeline, sets, end ms)} of the convergence runs of a case."""
+    """({name: (pipeline, sets, end ms)} of the convergence runs of a case, its across sets, its dt)."""
     cfg = SIZES[a.size]
     pipe, main, across = case_plan(a, case, s2["t_s2_ms"], s2["region"])
-    dt = 0.02
+    dt = number(load_pipeline(os.path.join(ROOT, pipe))["time"]["dt_ms"], "time.dt_ms")
     quiet = ["output.snapshot_every_ms=0", "output.snapshot_fields=~"]
     # dt / 2 for the ionic, SAC, myofilament and coupling steps; the mechanics on its own step (its
     # step leaves the electrics bit for bit the same: strain_source cell), cheap
@@ -277,29 +290,38 @@ def conv_variants(a, case, s2):
     v = {"conv_dt2": (pipe, main + [f"time.dt_ms={dt / 2:g}"] + quiet + mech, cfg["conv_ms"])}
     if case in fc.EM:   # the mechanics step halved: 1 ms -> 0.5 ms, over the S1 contraction
         v["conv_mech2"] = (pipe, main + ["stages.mechanics.every_steps=25"], cfg["conv_mech_ms"])
-    return v, across
+    return v, across, dt
 
 
 def step_convergence(a, case, s2):
     """The convergence runs of a case (resumable), and the plane wave across at dt / 2."""
     cfg = SIZES[a.size]
-    variants, across = conv_variants(a, case, s2)
+    variants, across, dt = conv_variants(a, case, s2)
     for name, (pipe, sets, end) in variants.items():
         run_segments(a, case, name, pipe, sets, end, a.segment_ms or cfg["segment_ms"])
-    if not read_rec(a, case, "conv_dt2_across"):
-        out = os.path.join(a.dir, f"{case}_conv_dt2_across.h5")
-        w0 = time.monotonic()
-        run(cardem_cmd(a, variants["conv_dt2"][0], out, across + ["time.dt_ms=0.01"]), f"{case}: across at dt / 2")
-        write_rec(a, case, "conv_dt2_across", {"file": out, "wall_s": time.monotonic() - w0})
+    run_once(a, case, "conv_dt2_across", variants["conv_dt2"][0], os.path.join(a.dir, f"{case}_conv_dt2_across.h5"),
+             across + [f"time.dt_ms={dt / 2:g}"], "the plane wave across the fibres at dt / 2")
 
 
-def joined(a, case, name):
-    """A variant's segments joined into DIR/CASE_name.h5 (virtual snapshots)."""
-    out = os.path.join(a.dir, f"{case}_{name}.h5")
+def run_once(a, case, rec, pipe, out, sets, what):
+    """One short cardem run of a case, recorded as rec when done (skipped when it is)."""
+    if read_rec(a, case, rec):
+        return
+    log(f"{case}: {what}")
+    w0 = time.monotonic()
+    run(cardem_cmd(a, pipe, out, sets), f"{case}: {what}")
+    write_rec(a, case, rec, {"file": out, "wall_s": time.monotonic() - w0})
+
+
+def joined(a, case, name="run"):
+    """A run's segments joined (virtual snapshots) into DIR/CASE.h5 (the main run, record "join") or
+    DIR/CASE_name.h5 (a variant, record "join_name"); joined again only when its segments change."""
+    out = os.path.join(a.dir, f"{case}.h5" if name == "run" else f"{case}_{name}.h5")
+    rec = "join" if name == "run" else f"join_{name}"
     segs = segments(a, case, name)
-    if read_rec(a, case, f"join_{name}") != {"segments": segs} or not os.path.exists(out):
+    if read_rec(a, case, rec) != {"segments": segs} or not os.path.exists(out):
         run([PY, "-m", "cardem.join", *segs, "-o", out, "--virtual", "--force"], f"{case}: joining {name}")
-        write_rec(a, case, f"join_{name}", {"segments": segs})
+        write_rec(a, case, rec, {"segments": segs})
     return out
 
 
@@ -338,23 +360,9 @@ def analyse_convergence(a, case):
 
 
 def step_across(a, case, s2):
-    if read_rec(a, case, "across"):
-        return
     pipe, _, across = case_plan(a, case, s2["t_s2_ms"], s2["region"])
-    out = os.path.join(a.dir, f"{case}_across.h5")
-    w0 = time.monotonic()
-    log(f"{case}: the plane wave across the fibres")
-    run(cardem_cmd(a, pipe, out, across), f"{case}: the plane wave across the fibres")
-    write_rec(a, case, "across", {"file": out, "wall_s": time.monotonic() - w0})
-
-
-def step_join(a, case):
-    out = os.path.join(a.dir, f"{case}.h5")
-    segs = segments(a, case)
-    if read_rec(a, case, "join") == {"segments": segs} and os.path.exists(out):
-        return
-    run([PY, "-m", "cardem.join", *segs, "-o", out, "--virtual", "--force"], f"{case}: joining the segments")
-    write_rec(a, case, "join", {"segments": segs})
+    run_once(a, case, "across", pipe, os.path.join(a.dir, f"{case}_across.h5"), across,
+             "the plane wave across the fibres")
 
 
 def probe_dfs(a, path, window):
@@ -563,7 +571,7 @@ def left(a):
             s1 = t_min * PRIOR_S_PER_MS[case] * k
             rows.append((case, "s2", s1 + n * trial / max(1, a.jobs), f"about {n} trials"))
         r, how = rate(a, case)
-        t = checkpoint_time(os.path.join(case_dir(a, case), "run.ckpt.h5"))
+        t = checkpoint_time(ckpt_path(a, case))
         if t < cfg["duration_ms"]:
             rows.append((case, "run", (cfg["duration_ms"] - t) * r, f"{t:g} of {cfg['duration_ms']:g} ms, "
                                                                      f"{r:.3g} s/ms ({how})"))
@@ -574,7 +582,7 @@ def left(a):
             if case in fc.EM:
                 conv.append(("conv_mech2", cfg["conv_mech_ms"], 1.5))
             for name, end, factor in conv:
-                t = checkpoint_time(os.path.join(case_dir(a, case), name + ".ckpt.h5"))
+                t = checkpoint_time(ckpt_path(a, case, name))
                 if t < end:
                     rows.append((case, name, (end - t) * r * factor, f"{t:g} of {end:g} ms"))
     return rows
@@ -590,7 +598,7 @@ def status(a):
     for case in a.cases:
         s2 = read_rec(a, case, "s2")
         segs = (read_rec(a, case, "segments") or {}).get("segments", [])
-        ck = checkpoint_time(os.path.join(case_dir(a, case), "run.ckpt.h5"))
+        ck = checkpoint_time(ckpt_path(a, case))
         an = read_rec(a, case, "analysis")
         where = (f"{s2['t_s2_ms']:g} ms on fibres {s2['region']['x_cells'][0]}-{s2['region']['x_cells'][1]}, rows "
                  f"{s2['region']['y_cells'][0]}-{s2['region']['y_cells'][1]}" + ("" if s2["found"] else " (no spiral)")
@@ -630,6 +638,7 @@ def row_of(a, r, s2):
     sh = list((r.get("shortening") or {}).values())
     segs = (read_rec(a, r["case"], "segments") or {}).get("segments", [])
     wall = sum(s["wall_s"] for s in segs)
+    rss = [s["max_rss_mb"] for s in segs if s.get("max_rss_mb")]
     cells = r["cells_x"] * r["cells_y"]
     steps = sum(s["to_ms"] - s["from_ms"] for s in segs) / r["dt_ms"]
     return {
@@ -652,8 +661,7 @@ def row_of(a, r, s2):
         "shortening_pct": float(np.mean(sh)) if sh else None,
         "shortening_spread_pct": (max(sh) - min(sh)) if sh else None,
         "wall_h": wall / 3600, "cell_steps_per_s": cells * steps / wall if wall else None,
-        "max_rss_gb": max((s["max_rss_mb"] for s in segs if s.get("max_rss_mb")), default=None) and
-        max(s["max_rss_mb"] for s in segs if s.get("max_rss_mb")) / 1024.0,
+        "max_rss_gb": max(rss) / 1024.0 if rss else None,
     }
 
 
@@ -994,7 +1002,7 @@ def main(argv):
     if a.figures:
         os.makedirs(a.fig_dir, exist_ok=True)
     for case in a.cases:
-        step_join(a, case)
+        joined(a, case)
         if a.reanalyse or not read_rec(a, case, "analysis"):
             log(f"{case}: analysis")
             step_analyse(a, case)
