@@ -299,6 +299,7 @@ def tip_measures(path, case, t0, png=None):
         lg = s.get("longest") or {}
         out[m] = {"tracks": s["tracks"], "tracks_long": s["tracks_long"], "mean_speed_m_s": s["mean_speed_m_s"],
                   "longest": lg, "snapshots": s["snapshots"], "t_last_ms": s["t_last_ms"],
+                  "rotors": s["rotors"], "rotors_long": s["rotors_long"],
                   # the tracks lasting over 10 ms, each (n, 3): t (ms), x, y (um), for extracts and figures
                   "long_tracks": [t["points_t_x_y"] for t in r["tracks"] if t["long"]]}
     out["agreement"] = res.get("agreement")

@@ -652,7 +652,7 @@ def row_of(a, r, s2):
         "cl_rate_cell1_hz": r["df_probes"].get("1", {}).get("CL_Hz"),
         "cl_rate_cell5_hz": r["df_probes"].get("5", {}).get("CL_Hz"),
         "cl_rate_spread_hz": (max(cls) - min(cls)) if cls else None,
-        "tips_10ms": A["tracks_long"], "rotors": B.get("rotors_long", B.get("tracks_long")),
+        "tips_10ms": A["tracks_long"], "rotors": B["rotors_long"],
         "tip_speed_cm_s": 100 * A["mean_speed_m_s"] if A["mean_speed_m_s"] is not None else None,
         "drift_x_mm": lg.get("drift_x_um", float("nan")) / 1000 if lg else None,
         "drift_y_mm": lg.get("drift_y_um", float("nan")) / 1000 if lg else None,
