@@ -923,7 +923,7 @@ def report(a, argv, sens=()):
 
 def parse(argv):
     ap = Parser(description=__doc__.split("\n\n")[0], formatter_class=Parser.raw, epilog=__doc__)
-    ap.add_argument("--dir", help="where the runs and their records live (default out/study/SIZE)")
+    ap.add_argument("--dir", help="where the runs and their records live (default out/study/full; quick: out/quick/study)")
     ap.add_argument("--cases", default="E,ER,M,MR,ER_bosch",
                     help="comma-separated subset of " + ",".join(CASES) + ", run in this order (default "
                          "E,ER,M,MR,ER_bosch: each pair with and without MEF as early as it can be); the report "
@@ -941,16 +941,18 @@ def parse(argv):
                     help="leave out the one-at-a-time sensitivity runs on the small tissue")
     ap.add_argument("--sensitivity-only", action="store_true",
                     help="only the sensitivity runs (resumable) and their table, then stop")
-    ap.add_argument("--segment-ms", type=float, help="segment length (default 500 ms full, 60 quick)")
+    ap.add_argument("--segment-ms", type=float, help="segment length (default 500 ms full, 120 quick)")
     ap.add_argument("--threads", type=int, default=2, help="threads of each run (default 2)")
     ap.add_argument("--jobs", type=int, default=2, help="S2 trials at once (default 2; threads split among them)")
     ap.add_argument("--out", help="Markdown report (default docs/results/study.md; quick: in --dir)")
     ap.add_argument("--csv", help="CSV table (default docs/results/study.csv; quick: in --dir)")
     ap.add_argument("--fig-dir", help="figures (default docs/results/study/; quick: in --dir)")
-    ap.add_argument("--no-figures", dest="figures", action="store_false")
-    ap.add_argument("--dpi", type=float, default=90.0)
-    ap.add_argument("--cardem", default=os.environ.get("CARDEM", os.path.join(ROOT, "build", "bin", "cardem")))
-    ap.add_argument("--psd", default=os.environ.get("CARDEM_PSD", os.path.join(ROOT, "build", "bin", "cardem-psd")))
+    ap.add_argument("--no-figures", dest="figures", action="store_false", help="no PNGs")
+    ap.add_argument("--dpi", type=float, default=90.0, help="figure resolution (default 90)")
+    ap.add_argument("--cardem", default=os.environ.get("CARDEM", os.path.join(ROOT, "build", "bin", "cardem")),
+                    help="the cardem binary (default $CARDEM, else build/bin/cardem)")
+    ap.add_argument("--psd", default=os.environ.get("CARDEM_PSD", os.path.join(ROOT, "build", "bin", "cardem-psd")),
+                    help="the cardem-psd binary (default $CARDEM_PSD, else build/bin/cardem-psd)")
     a = ap.parse_args(argv)
     a.size = "quick" if a.quick else "full"
     a.cases = [c.strip() for c in a.cases.split(",") if c.strip()]
