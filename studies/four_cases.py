@@ -42,7 +42,8 @@ Measures per case (the study's section 3):
   CV across        cardem.cv's paper method on CASE_across.h5
   DF 1, DF 5       cardem-psd on probes 1 and 5 (Vm every step) over the window:
                    --window A,B, default the middle half of the run [d/4, 3d/4]
-                   (1000-3000 ms of the study's 4000 ms), fmin max(0.5, 1/T)
+                   (1000-3000 ms of the study's 4000 ms), fmin max(0.5, 1/T); a re-entry
+                   that ends earlier has the window end at the last activation (df_window)
   tips             cardem.tips from S2 to the end, isovalue -5 mV (M, E) or -30 mV (MR, ER):
                    method A (the paper's classes): tracks lasting over 10 ms, their
                    lifetime-weighted mean speed; drift and meander area of the longest
@@ -288,6 +289,25 @@ def psd(a, path, window):
     return out, spec
 
 
+MIN_DF_WINDOW_MS = 400.0   # at least ~2 cycles of a 5 Hz re-entry; the DF's resolution is 1 / window
+
+
+def df_window(window, cls, facts, t_s2_ms):
+    """The DF window (t0, t1) of a run of class cls (cardem.s2_search.classify_file: cls, facts) whose
+    re-entry ended (transient_reentry): the study's window clipped at the tissue's last activation (a spectrum of the silence after it would put the DF at the window's lowest
+    frequency); when that leaves less than MIN_DF_WINDOW_MS, the window starts earlier, up to
+    MIN_DF_WINDOW_MS before the end but never before S2 + 100 ms. A re-entry over before the window
+    (or within 50 ms of its start) keeps the study's window: there is no rate in it, and the DF says so."""
+    t0, t1 = window
+    last_activation_ms = facts["last_activation_ms"]
+    if cls != "transient_reentry" or not math.isfinite(last_activation_ms) or last_activation_ms >= t1 or last_activation_ms < t0 + 50.0:
+        return (t0, t1)
+    t1 = math.ceil(last_activation_ms)
+    if t1 - t0 < MIN_DF_WINDOW_MS:
+        t0 = min(t0, max(t1 - MIN_DF_WINDOW_MS, math.floor(t_s2_ms + 100.0)))
+    return (float(t0), float(t1))
+
+
 def tip_measures(path, case, t0, png=None):
     args = [path, "--iso", f"{ISO[case]:g}", "--t0", f"{t0:g}"]
     res, T = tips.analyse(args)
@@ -329,8 +349,8 @@ def analyse_case(a, case, window_arg):
                     r = cardem_strain.field_range(path, name)[2]
                     strain[name] = {k: r[k] for k in ("min", "max", "t_min_ms", "t_max_ms")}
     t_s2 = s2_time(tree, path)
-    window = window_arg or (dur / 4.0, 3.0 * dur / 4.0)
     cls, facts = s2_search.classify_file(path)
+    window = df_window(window_arg or (dur / 4.0, 3.0 * dur / 4.0), cls, facts, t_s2)
     res = {"case": case, "file": path, "cells_x": T["nx"], "cells_y": T["ny"], "D_nS": D, "dt_ms": dt,
            "duration_ms": dur, "t_s2_ms": t_s2, "class": cls,
            "classify": {k: facts[k] for k in ("s2_activated_fraction", "escaped_cells", "reactivated_cells",
@@ -488,7 +508,7 @@ def table(a, results, walls, argv):
              f"Tissue {r0['cells_x']} x {r0['cells_y']} cells, D = {r0['D_nS']:g} nS, dt {r0['dt_ms']:g} ms, "
              f"{r0['duration_ms']:g} ms per case; outputs in `{rel(a.dir)}/`.", "",
              "| case | S2 (ms) | outcome (cardem.s2_search) | CV along (m/s) | CV across (m/s) | "
-             f"DF cell 1 (Hz) | DF cell 5 (Hz) | tips > 10 ms | mean tip speed (m/s) | drift x, y (mm) | "
+             "DF cell 1 (Hz) | DF cell 5 (Hz) | tips > 10 ms | mean tip speed (m/s) | drift x, y (mm) | "
              "meander area (mm²) | fibre strain range |",
              "|---|---:|---|---:|---:|---:|---:|---:|---:|---|---:|---|"]
     for r in results:
@@ -504,10 +524,10 @@ def table(a, results, walls, argv):
               f"cells tall.",
               f"- DF: `cardem-psd` on probes 1 and 5 (V every step), window {w[0]:g}-{w[1]:g} ms (the middle half "
               f"of the run, as 1000-3000 ms of the study's 4000), peak searched above {fmin:g} Hz (1 / window).",
-              f"- Tips: `cardem.tips` method A (the paper's classes, r = 100 um, isovalue -5 mV for M and E, -30 mV "
-              f"for MR and ER) on the 1 ms V snapshots from S2 to the end; tracks lasting over 10 ms; mean speed "
-              f"lifetime-weighted over them; drift (last - first point) and meander area (convex hull, smoothed "
-              f"over 5 ms) of the longest.",
+              "- Tips: `cardem.tips` method A (the paper's classes, r = 100 um, isovalue -5 mV for M and E, -30 mV "
+              "for MR and ER) on the 1 ms V snapshots from S2 to the end; tracks lasting over 10 ms; mean speed "
+              "lifetime-weighted over them; drift (last - first point) and meander area (convex hull, smoothed "
+              "over 5 ms) of the longest.",
               "- Fibre strain: `/fields/fibre_strain` min .. max over all cells and snapshots (M, MR)."]
     if any(r["dem"] and not r["dem"]["real_mass"] for r in results):
         d = next(r["dem"] for r in results if r["dem"] and not r["dem"]["real_mass"])

@@ -227,5 +227,15 @@ for k in CASE:
     have = {pr["label"]: pr["cell"] for pr in tree["probes"]}
     assert have == fc.probe_cells(tree["tissue"]["cells_x"], tree["tissue"]["cells_y"]), (k, have)
     assert fc.case_of(tree) == k and small[k] > 0, k
+# the DF window of a re-entry that ended: clipped at the last activation, at least MIN_DF_WINDOW_MS when
+# S2 leaves room, never before S2 + 100 ms; other classes and re-entries over before the window keep it
+W0 = (1000.0, 3000.0)
+for cls, last, s2, want in (("transient_reentry", 1986.9, 190.0, (1000.0, 1987.0)),
+                            ("transient_reentry", 1200.0, 190.0, (800.0, 1200.0)),
+                            ("transient_reentry", 1200.0, 950.0, (1000.0, 1200.0)),
+                            ("transient_reentry", 1020.0, 190.0, W0), ("transient_reentry", 3999.0, 190.0, W0),
+                            ("single_wave", 1500.0, 190.0, W0), ("sustained_spiral", 2500.0, 190.0, W0)):
+    got = fc.df_window(W0, cls, {"last_activation_ms": last}, s2)
+    assert got == want, (cls, last, s2, got, want)
 print("four_cases.py: ok")
 shutil.rmtree(W) if not os.environ.get("KEEP") else print(W)
