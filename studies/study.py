@@ -705,6 +705,11 @@ FINDINGS = [
 ]
 
 
+# the measures of a re-entry: a comparison needs one in both cases (cardem.s2_search's classes)
+SPIRAL_MEASURES = ("df_cell1_hz", "tip_speed_cm_s", "meander_area_mm2", "tips_10ms")
+REENTRY = ("sustained_spiral", "transient_reentry")
+
+
 def uncertainty(measure, x, y, rows_by, conv):
     """The uncertainty a comparison of two values of a measure is judged against, and its source.
     CV: the largest relative change at dt/2 (convergence), at least 1 %; DF: the larger spread across
@@ -738,6 +743,11 @@ def findings_lines(rows, conv):
     for text, m, c1, rel, c2 in FINDINGS:
         if c1 not in by or c2 not in by or by[c1].get(m) is None or by[c2].get(m) is None:
             lines.append(f"| {text} | {m} | {c1} {rel} {c2} | — | — | not decidable (a case or value missing) |")
+            continue
+        if m in SPIRAL_MEASURES and not all(by[c]["outcome"] in REENTRY for c in (c1, c2)):
+            what = ", ".join(f"{c} {by[c]['outcome'].replace('_', ' ')}" for c in (c1, c2))
+            lines.append(f"| {text} | {m} | {c1} {rel} {c2} | — | — | not decidable (no re-entry to compare: "
+                         f"{what}) |")
             continue
         x, y = float(by[c1][m]), float(by[c2][m])
         if not (math.isfinite(x) and math.isfinite(y)):

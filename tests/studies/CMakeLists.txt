@@ -36,3 +36,6 @@ cardem_study_quick(four_cases tissue.md,tissue_four_quick_M_vm.png --quick --dir
 # the study at full size, in its quick mode: the five cases' S2 searches, segmented runs, joins, analysis, report
 cardem_study_quick(study study.md,study.csv,figures/study_quick_M_fibre_strain.png --quick --dir @Q@
                    --cardem $<TARGET_FILE:cardem> --psd $<TARGET_FILE:cardem-psd>)
+# study.py's judgement of the study's findings on rows of known values (no runs)
+add_test(NAME studies_study_findings COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_study_findings.py)
+set_tests_properties(studies_study_findings PROPERTIES TIMEOUT 60 LABELS "studies" ENVIRONMENT "${CARDEM_STUDY_ENV}")
