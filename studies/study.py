@@ -688,14 +688,16 @@ def run_revisions(segs):
 
 
 def own_revision():
-    """This checkout's git revision (short), '-dirty' with uncommitted changes; 'unknown' outside git."""
+    """This checkout's git revision (short), '-dirty' with uncommitted changes to anything but the results
+    (docs/results/, which the report itself rewrites); 'unknown' outside git."""
     try:
         rev = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                              check=True).stdout.strip()
         dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, check=True).stdout.strip()
+                               capture_output=True, text=True, check=True).stdout.splitlines()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
+    dirty = [ln for ln in dirty if not ln[3:].startswith("docs/results/")]
     return rev + ("-dirty" if dirty else "")
 
 
