@@ -34,3 +34,7 @@ set_tests_properties(python_install PROPERTIES TIMEOUT 120 LABELS "python")
 add_test(NAME python_guide_example COMMAND ${CARDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_guide_example.py
          $<TARGET_FILE:cardem> ${CMAKE_CURRENT_BINARY_DIR}/work_guide ${PROJECT_SOURCE_DIR})
 set_tests_properties(python_guide_example PROPERTIES TIMEOUT 120 LABELS "python" ENVIRONMENT "${CARDEM_TEST_ENV}")
+# cardem.modelgen's parser and unit checker (docs/model-format.md): the shipped fibroblast model, every kind of
+# model error as one line with FILE:LINE
+add_test(NAME python_modelgen_check COMMAND ${CARDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_modelgen_check.py)
+set_tests_properties(python_modelgen_check PROPERTIES TIMEOUT 60 LABELS "python" ENVIRONMENT "${CARDEM_TEST_ENV}")

@@ -1,0 +1,79 @@
+"""cardem-modelgen: cell models in cardem's model format (docs/model-format.md).
+
+    python3 -m cardem.modelgen check MODEL.cdm [--json]   # parse, check units and structure, report
+
+check prints what the generator will make of the model: its states with their
+initial values and schemes (Rush-Larsen for each state whose rate is linear
+in itself, forward Euler for the rest), parameters, inputs and outputs, the
+unit of every equation, and warnings (unused names). A model error is one
+line naming FILE:LINE, exit status 2.
+"""
+import json
+
+from ..cli import Parser, cli, json_clean
+from . import analysis, model
+
+
+def report(m):
+    """(text lines, dict) describing a checked model."""
+    sch = analysis.schemes(m)
+    init = analysis.initial_values(m, sch)
+    d = {"model": m.name, "version": m.version, "summary": m.summary, "reference": m.reference, "file": m.path,
+         "states": [], "params": [], "consts": [], "inputs": [], "outputs": [], "equations": [],
+         "warnings": list(m.warnings)}
+    for x, st in m.states.items():
+        d["states"].append({"name": x, "unit": st.unit, "initial": init[x], "steady": st.value == "steady",
+                            "range": list(st.range) if st.range else None, "scheme": sch[x].kind,
+                            "why": sch[x].why, "membrane": bool(m.membrane and m.membrane.name == x)})
+    for n, p in m.params.items():
+        d["params"].append({"name": n, "value": p.value, "unit": p.unit,
+                            "range": list(p.range) if p.range else None, "doc": p.doc})
+    for n, c in m.consts.items():
+        d["consts"].append({"name": n, "value": c.value, "unit": c.unit, "doc": c.doc})
+    for n, i in m.inputs.items():
+        d["inputs"].append({"name": n, "unit": i.unit, "optional": i.optional})
+    outs = ([{"name": "Vm", "unit": "mV", "from": f"membrane {m.membrane.name}"}] if m.membrane else [])
+    outs += [{"name": o.name, "unit": o.unit} for o in m.outputs]
+    d["outputs"] = outs
+    for n in m.order:
+        d["equations"].append({"name": n, "unit": model.show(m.units[n]), "line": m.eqs[n].line})
+    rl = [s["name"] for s in d["states"] if s["scheme"] == "rl"]
+    fe = [s for s in d["states"] if s["scheme"] == "fe"]
+    lines = [f"{m.name} {m.version}: {m.summary}", f"  file {m.path}", f"  reference: {m.reference}",
+             f"  {len(m.states)} states, {len(m.params)} parameters, {len(m.consts)} constants, "
+             f"{len(m.eqs)} equations; units checked in every equation",
+             "  inputs: " + (", ".join(f"{i['name']} [{i['unit']}]" + (" (optional)" if i["optional"] else "")
+                                       for i in d["inputs"]) or "none"),
+             "  outputs: " + (", ".join(f"{o['name']} [{o['unit']}]" for o in outs) or "none"),
+             f"  Rush-Larsen ({len(rl)}): " + (", ".join(rl) or "none"),
+             f"  forward Euler ({len(fe)}): " + (", ".join(f"{s['name']} ({s['why']})" for s in fe) or "none"),
+             "  states:"]
+    w = max(len(s["name"]) for s in d["states"])
+    for s in d["states"]:
+        lines.append(f"    {s['name']:<{w}}  {s['initial']:<14.8g} [{s['unit']}]"
+                     + ("  steady" if s["steady"] else "") + ("  membrane" if s["membrane"] else "")
+                     + (f"  in [{s['range'][0]:g}, {s['range'][1]:g}]" if s["range"] else ""))
+    for wmsg in m.warnings:
+        lines.append(f"  warning: {wmsg}")
+    return lines, d
+
+
+def main(argv):
+    ap = Parser(prog="cardem-modelgen", description=__doc__.split("\n\n")[0], epilog=__doc__,
+                formatter_class=Parser.raw)
+    sub = ap.add_subparsers(dest="cmd", required=True, parser_class=Parser)
+    c = sub.add_parser("check", help="parse and check a model, report what the generator makes of it")
+    c.add_argument("model", help="the model file (.cdm)")
+    c.add_argument("--json", action="store_true", help="the report as JSON")
+    a = ap.parse_args(argv)
+    m = model.load(a.model)
+    lines, d = report(m)
+    if a.json:
+        print(json.dumps(json_clean(d), indent=1))
+    else:
+        print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    cli(main, "cardem-modelgen")
