@@ -16,3 +16,21 @@ endforeach()
 # pipelines with fibroblasts, the conformance suite and the studies find it
 # without CARDEM_MODULE_PATH (which, when set, is searched first).
 cardem_add_module(fibroblast_maccannell2007 SOURCES ${PROJECT_SOURCE_DIR}/examples/fibroblast/fibroblast_maccannell2007.c)
+# Ionic modules generated at build time from models in cardem's model format
+# (docs/model-format.md) by cardem-modelgen (python/cardem/modelgen, Debian's
+# python3-sympy): cardem_generated_module(NAME MODEL) writes NAME.c into the
+# build tree from modules/ionic/MODEL and builds it as any other module.
+function(cardem_generated_module name model)
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/${name}.c)
+  file(GLOB gen_py ${PROJECT_SOURCE_DIR}/python/cardem/modelgen/*.py)
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${PROJECT_SOURCE_DIR}/python PYTHONDONTWRITEBYTECODE=1
+            /usr/bin/python3 -m cardem.modelgen generate ${CMAKE_CURRENT_SOURCE_DIR}/${model} -o ${out}
+            --name ${name} --source-path modules/ionic/${model}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${model} ${gen_py}
+    COMMENT "cardem-modelgen: ${name} from ${model}" VERBATIM)
+  cardem_add_module(${name} SOURCES ${out})
+endfunction()
+# The MacCannell fibroblast again, from its model file: checked against the
+# hand-written module above (ctest modelgen_fibroblast_equivalence).
+cardem_generated_module(fibroblast_maccannell2007_cdm cdm/fibroblast_maccannell2007.cdm)

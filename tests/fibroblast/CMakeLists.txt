@@ -22,3 +22,10 @@ add_test(NAME fibroblast_single_rest
                  --cardem $<TARGET_FILE:cardem> --workdir ${CMAKE_CURRENT_BINARY_DIR}/work_single)
 set_tests_properties(fibroblast_single_rest PROPERTIES TIMEOUT 300 ENVIRONMENT "${CARDEM_TEST_ENV}"
                      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+# The fibroblast generated from modules/ionic/cdm/fibroblast_maccannell2007.cdm by cardem-modelgen against the
+# hand-written module in one run (coupled and pulsed, 1000 ms): V, r, s within 1e-9 relative at every step
+# (they are bit for bit the same today); scheme fe must move the gates.
+add_test(NAME modelgen_fibroblast_equivalence
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_modelgen_equivalence.py $<TARGET_FILE:cardem>)
+set_tests_properties(modelgen_fibroblast_equivalence PROPERTIES TIMEOUT 120 ENVIRONMENT "${CARDEM_TEST_ENV}")

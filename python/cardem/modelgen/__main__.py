@@ -1,6 +1,7 @@
 """cardem-modelgen: cell models in cardem's model format (docs/model-format.md).
 
-    python3 -m cardem.modelgen check MODEL.cdm [--json]   # parse, check units and structure, report
+    python3 -m cardem.modelgen check MODEL.cdm [--json]                 # parse, check units and structure, report
+    python3 -m cardem.modelgen generate MODEL.cdm -o MODULE.c [--name N] # the ionic module's C source
 
 check prints what the generator will make of the model: its states with their
 initial values and schemes (Rush-Larsen for each state whose rate is linear
@@ -9,9 +10,10 @@ unit of every equation, and warnings (unused names). A model error is one
 line naming FILE:LINE, exit status 2.
 """
 import json
+import os
 
 from ..cli import Parser, cli, json_clean
-from . import analysis, model
+from . import analysis, codegen, model
 
 
 def report(m):
@@ -65,8 +67,27 @@ def main(argv):
     c = sub.add_parser("check", help="parse and check a model, report what the generator makes of it")
     c.add_argument("model", help="the model file (.cdm)")
     c.add_argument("--json", action="store_true", help="the report as JSON")
+    g = sub.add_parser("generate", help="write the C source of the model's ionic module")
+    g.add_argument("model", help="the model file (.cdm)")
+    g.add_argument("-o", "--output", required=True, help="the C file to write")
+    g.add_argument("--name", help="the module's name (default: the model's)")
+    g.add_argument("--source-path", help="the model's path as the generated header names it (default: as given)")
     a = ap.parse_args(argv)
     m = model.load(a.model)
+    if a.cmd == "generate":
+        text, rep = codegen.generate(m, a.name, a.source_path)
+        tmp = a.output + ".tmp"
+        try:
+            with open(tmp, "w") as fh:
+                fh.write(text)
+            os.replace(tmp, a.output)
+        except OSError as e:
+            raise model.ModelError(f"{a.output}: cannot write: {e.strerror}") from None
+        rl = [x for x, v in rep["schemes"].items() if v["scheme"] == "rl"]
+        print(f"{a.output}: module {rep['module']} from {a.model}: {len(rep['schemes'])} states "
+              f"(Rush-Larsen: {', '.join(rl) or 'none'}), {len(rep['per_cell_equations'])} equations per cell, "
+              f"{len(rep['fixed_equations'])} fixed by the parameters")
+        return 0
     lines, d = report(m)
     if a.json:
         print(json.dumps(json_clean(d), indent=1))

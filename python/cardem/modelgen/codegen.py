@@ -1,0 +1,485 @@
+"""The C source of a cardem ionic module from a checked model (docs/model-format.md,
+"The generated module"), against include/cardem/module.h (ABI 1.4).
+
+What it writes: the parameter table (the model's params, then `scheme`), the
+field table (inputs, Vm from the membrane state, outputs), the states as
+structure-of-arrays with their ranges (state_range), and a step over a range
+of cells that evaluates the equations in the checker's order and advances each
+state by Rush-Larsen (when its rate is linear in itself and scheme is rl) or
+forward Euler, all from the values at the start of the step; the outputs are
+then evaluated at the new states. Equations of parameters alone are computed
+once, in create.
+"""
+import hashlib
+import os
+
+from sympy.printing.c import C99CodePrinter
+
+from . import analysis
+from .model import ModelError, show
+
+GENERATOR = "cardem-modelgen 0.1"
+
+C_RESERVED = set("""auto break case char const continue default do double else enum extern float for goto if inline int
+long register restrict return short signed sizeof static struct switch typedef union unsigned void volatile while
+_Bool _Complex _Imaginary NULL exp expm1 log log10 log1p sqrt fabs floor sin cos tanh pow fmin fmax y0 y1 yn j0 j1
+jn gamma lgamma tgamma erf erfc exp2 log2 cbrt hypot round trunc ceil fmod remainder nan signbit isnan isinf
+isfinite M_PI in out p k n i c t dt host hctx cells""".split())
+
+
+def cname(name):
+    """A C identifier for a model name (suffix _ where it would clash with C or the generated code)."""
+    return name + "_" if name in C_RESERVED else name
+
+
+def cnum(v):
+    s = repr(float(v))
+    if s in ("inf", "-inf"):
+        return "INFINITY" if s == "inf" else "-INFINITY"
+    return s if any(ch in s for ch in ".en") else s + ".0"
+
+
+# C precedence of the printed forms (higher binds tighter)
+_PREC = {"||": 1, "&&": 2, "cmp": 3, "+": 4, "-": 4, "*": 5, "/": 5, "neg": 6, "atom": 7}
+
+
+def cexpr(node, names):
+    """C text of an expression node with the brackets C needs; names maps a model name to its C spelling."""
+    return _cx(node, names)[0]
+
+
+def _cx(node, names):
+    """(text, precedence) of a node."""
+    k = node.kind
+    if k == "num":
+        t = cnum(node.value)
+        return (t, _PREC["neg"]) if t.startswith("-") else (t, _PREC["atom"])
+    if k == "name":
+        return names[node.value], _PREC["atom"]
+    if k == "neg":
+        t, p = _cx(node.args[0], names)
+        return "-" + (t if p > _PREC["neg"] else f"({t})"), _PREC["neg"]
+    if k == "bin" and node.value == "^":
+        return f"pow({cexpr(node.args[0], names)}, {cexpr(node.args[1], names)})", _PREC["atom"]
+    if k in ("bin", "cmp", "and", "or"):
+        op = {"and": "&&", "or": "||"}.get(k, node.value)
+        me = _PREC["cmp"] if k == "cmp" else _PREC[op]
+        (lt, lp), (rt, rp) = _cx(node.args[0], names), _cx(node.args[1], names)
+        lt = lt if lp >= me and not (k == "cmp" and lp == me) else f"({lt})"
+        # a right operand of equal precedence keeps its brackets for - and / (and always for comparisons)
+        rt = rt if rp > me or (rp == me and op in ("+", "*", "&&", "||")) else f"({rt})"
+        return f"{lt} {op} {rt}", me
+    if k == "call":
+        f = node.value
+        a = [cexpr(x, names) for x in node.args]
+        if f == "if":
+            return f"({a[0]} ? {a[1]} : {a[2]})", _PREC["atom"]
+        f = {"abs": "fabs", "min": "fmin", "max": "fmax"}.get(f, f)
+        return f"{f}({', '.join(a)})", _PREC["atom"]
+    if k == "not":
+        t, p = _cx(node.args[0], names)
+        return "!" + (t if p >= _PREC["neg"] else f"({t})"), _PREC["neg"]
+    raise ValueError(k)
+
+
+class _Printer(C99CodePrinter):
+    """sympy's C99 printer with the model's C names for its symbols."""
+
+    def __init__(self, names):
+        super().__init__()
+        self._names = names
+
+    def _print_Symbol(self, expr):
+        return self._names.get(str(expr), str(expr))
+
+
+def c_of_sympy(e, names):
+    return _Printer(names).doprint(e)
+
+
+def cstr(s):
+    return '"' + (s or "").replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def generate(m, name=None, source_path=None):
+    """(C source text, report dict) of the module for checked model m."""
+    name = name or m.name
+    if "t" in _all_names(m):
+        st = next(st for st in list(m.eqs.values()) + list(m.dots.values()) + m.outputs if "t" in st.expr.names())
+        raise ModelError(f"{m.where(st)}: the generator does not take the time t yet (a stimulus comes from the "
+                         f"pipeline's stimuli, read as an input such as I_stim)")
+    sch = analysis.schemes(m)
+    init = analysis.initial_values(m, sch)
+    dep = analysis.depends(m)
+    names = {n: cname(n) for n in ["t"] + list(m.params) + list(m.consts) + list(m.states) + list(m.inputs)
+             + list(m.eqs)}
+    # equations of parameters and constants alone: once, in create
+    fixed = [n for n in m.order if not dep[n] and not _reads_input_or_t(m, n)]
+    percell = [n for n in m.order if n not in fixed]
+    params = list(m.params)
+    states = list(m.states)
+    src_text = open(m.path, "rb").read() if os.path.exists(m.path) else b""
+    digest = hashlib.sha1(src_text).hexdigest()
+    rel = source_path or m.path
+    L = []
+    w = L.append
+    w(f"/* {name}: generated by {GENERATOR} from {rel} (sha1 {digest}).")
+    w(" * Do not edit: change the model file and generate again (docs/model-format.md).")
+    w(" *")
+    w(f" * {m.summary}")
+    w(f" * Reference: {m.reference}")
+    w(" *")
+    w(" * Schemes (scheme: rl):")
+    for x in states:
+        w(f" *   {x}: " + ("Rush-Larsen (linear in itself)" if sch[x].kind == "rl" else
+                           f"forward Euler ({sch[x].why})"))
+    w(" * scheme: fe steps every state by forward Euler. Everything from the values at the start of the step;")
+    w(" * the outputs at the end of it. */")
+    w("#include <cardem/module.h>")
+    w("")
+    w("#include <math.h>")
+    w("#include <stdlib.h>")
+    w("#include <string.h>")
+    w("")
+    # parameters
+    w("enum {")
+    for p in params:
+        w(f"    P_{p},")
+    w("    P_SCHEME,")
+    w("    P_COUNT")
+    w("};")
+    w("")
+    w("static const cardem_param_decl params[P_COUNT] = {")
+    for p in params:
+        st = m.params[p]
+        lo, hi = st.range if st.range else (float("-inf"), float("inf"))
+        doc = st.doc or f"{p} of the model ({os.path.basename(rel)}:{st.line})"
+        w(f"    [P_{p}] = {{{cstr(p)}, CARDEM_PARAM_REAL, {cnum(st.value)}, {cstr(st.unit)}, {cnum(lo)}, "
+          f"{cnum(hi)}, {cstr(doc)}, NULL}},")
+    w("    [P_SCHEME] = {\"scheme\", CARDEM_PARAM_CHOICE, 0, \"1\", 0, 1,")
+    w("                  \"rl: Rush-Larsen for the states linear in themselves, forward Euler for the rest; "
+      "fe: forward Euler for all\", \"rl|fe\"},")
+    w("};")
+    w("")
+    # fields
+    fields = []
+    for n, st in m.inputs.items():
+        fields.append((n, st.unit, "CARDEM_FIELD_READ_OPTIONAL" if st.optional else "CARDEM_FIELD_READ",
+                       st.doc or f"input {n} of the model" + (" (zero where no module writes it)"
+                                                              if st.optional else "")))
+    outs = []
+    if m.membrane:
+        outs.append(("Vm", "mV", f"membrane potential (state {m.membrane.name})", None))
+    for o in m.outputs:
+        outs.append((o.name, o.unit, o.doc or f"output {o.name} of the model", o))
+    for n, unit, doc, _ in outs:
+        fields.append((n, unit, "CARDEM_FIELD_WRITE", doc))
+    w("static const cardem_field_decl fields[] = {")
+    for n, unit, acc, doc in fields:
+        w(f"    {{{cstr(n)}, {cstr(unit)}, {acc}, {cstr(doc)}}},")
+    w("};")
+    w("")
+    w("enum {")
+    for x in states:
+        w(f"    S_{x},")
+    w("    N_STATES")
+    w("};")
+    w("static const char *const state_names[N_STATES] = {" + ", ".join(cstr(x) for x in states) + "};")
+    w("static const char *const state_units[N_STATES] = {" + ", ".join(cstr(m.states[x].unit) for x in states)
+      + "};")
+    w("static const double state_init[N_STATES] = {" + ", ".join(cnum(init[x]) for x in states) + "};")
+    rng = [m.states[x].range for x in states]
+    w("static const int state_bounded[N_STATES] = {" + ", ".join("1" if r else "0" for r in rng) + "};")
+    w("static const double state_min[N_STATES] = {" + ", ".join(cnum(r[0]) if r else "0.0" for r in rng) + "};")
+    w("static const double state_max[N_STATES] = {" + ", ".join(cnum(r[1]) if r else "0.0" for r in rng) + "};")
+    w("")
+    # instance
+    w("typedef struct {")
+    w("    const cardem_host *host;")
+    w("    void *hctx;")
+    w("    size_t n;")
+    w("    size_t *cells;")
+    w("    double *y[N_STATES];")
+    w("    double *store;")
+    w("    double p[P_COUNT];")
+    for n in fixed:
+        w(f"    double {names[n]}; /* {n} [{_unit_text(m, n)}], fixed by the parameters */")
+    w("    int scheme; /* 0 rl, 1 fe */")
+    w("    double dt_ms;")
+    for n in m.inputs:
+        w(f"    const double *in_{n};")
+    for n, _, _, _ in outs:
+        w(f"    double *out_{n};")
+    w("} model_inst;")
+    w("")
+    # create
+    w("static void model_destroy(void *inst)")
+    w("{")
+    w("    model_inst *in = inst;")
+    w("    if (!in)")
+    w("        return;")
+    w("    free(in->store);")
+    w("    free(in->cells);")
+    w("    free(in);")
+    w("}")
+    w("")
+    w("static int model_create(const cardem_module_ctx *ctx, void **out)")
+    w("{")
+    w("    *out = NULL;")
+    w("    if (!(ctx->dt_ms > 0.0))")
+    w("        return ctx->host->error(ctx->hctx, CARDEM_EUNSTABLE, \"dt_ms = %g: the step must be positive\", "
+      "ctx->dt_ms);")
+    w("    model_inst *in = calloc(1, sizeof *in);")
+    w("    const size_t n_alloc = ctx->n_cells ? ctx->n_cells : 1;")
+    w("    if (!in || !(in->cells = malloc(n_alloc * sizeof *in->cells)) ||")
+    w("        !(in->store = malloc(n_alloc * N_STATES * sizeof *in->store))) {")
+    w("        model_destroy(in);")
+    w("        return ctx->host->error(ctx->hctx, CARDEM_ENOMEM, \"out of memory for %zu cells\", ctx->n_cells);")
+    w("    }")
+    w("    in->host = ctx->host;")
+    w("    in->hctx = ctx->hctx;")
+    w("    in->n = ctx->n_cells;")
+    w("    in->dt_ms = ctx->dt_ms;")
+    w("    memcpy(in->p, ctx->params, sizeof in->p);")
+    w("    in->scheme = (int)ctx->params[P_SCHEME];")
+    w("    if (in->n)")
+    w("        memcpy(in->cells, ctx->cells, in->n * sizeof *in->cells);")
+    if fixed:
+        w("    {")
+        _locals_params(m, w, names, "in->p", _reads([m.eqs[n].expr for n in fixed]), indent="        ")
+        for n in fixed:
+            w(f"        const double {names[n]} = {cexpr(m.eqs[n].expr, names)};")
+            w(f"        in->{names[n]} = {names[n]};")
+        w("    }")
+    w("    for (int s = 0; s < N_STATES; s++) {")
+    w("        in->y[s] = in->store + (size_t)s * n_alloc;")
+    w("        for (size_t c = 0; c < in->n; c++)")
+    w("            in->y[s][c] = state_init[s];")
+    w("    }")
+    w("    *out = in;")
+    w("    return CARDEM_OK;")
+    w("}")
+    w("")
+    # the outputs of cell i at its current state
+    need_out = _closure(m, [o.expr for _, _, _, o in outs if o is not None], percell)
+    w("/* The outputs of cell i (population index) from its current state. */")
+    w("static void model_outputs(model_inst *in, size_t i)")
+    w("{")
+    w("    const size_t c = in->cells[i];")
+    w("    (void)c;")
+    if any(o is not None for _, _, _, o in outs):
+        used = _reads([m.eqs[n].expr for n in need_out] + [o.expr for _, _, _, o in outs if o is not None])
+        _locals_params(m, w, names, "in->p", used)
+        _locals_fixed(w, names, fixed, used)
+        _locals_states(m, w, names, states, "in->y", "i", used)
+        _locals_inputs(m, w, names, "c", used)
+        for n in need_out:
+            w(f"    const double {names[n]} = {cexpr(m.eqs[n].expr, names)};")
+    for n, _, _, o in outs:
+        if o is None:
+            w(f"    in->out_Vm[c] = in->y[S_{m.membrane.name}][i];")
+        else:
+            w(f"    in->out_{n}[c] = {cexpr(o.expr, names)};")
+    w("}")
+    w("")
+    # init
+    w("static int model_init(void *inst)")
+    w("{")
+    w("    model_inst *in = inst;")
+    w("    int ok = 1;")
+    for n, st in m.inputs.items():
+        w(f"    in->in_{n} = in->host->field_in(in->hctx, {cstr(n)});")
+        if not st.optional:
+            w(f"    ok = ok && in->in_{n};")
+    for n, _, _, _ in outs:
+        w(f"    ok = (in->out_{n} = in->host->field_out(in->hctx, {cstr(n)})) && ok;")
+    w("    if (!ok)")
+    w("        return CARDEM_ELINK;")
+    w("    for (size_t i = 0; i < in->n; i++)")
+    w("        model_outputs(in, i);")
+    w("    return CARDEM_OK;")
+    w("}")
+    w("")
+    # step
+    w("static void model_range(void *arg, size_t begin, size_t end)")
+    w("{")
+    w("    model_inst *in = arg;")
+    w("    const double dt = in->dt_ms;")
+    if any(sch[x].kind == "rl" for x in states):
+        w("    const int fe = in->scheme == 1;")
+    need = _closure(m, [m.dots[x].expr for x in states], percell)
+    rl_syms = [e for x in states if sch[x].kind == "rl" for e in (sch[x].a, sch[x].b)]
+    extra = {str(v) for e in rl_syms for v in e.free_symbols if str(v) in percell}
+    need = _closure(m, [m.eqs[n].expr for n in extra], percell, start=set(need) | extra)
+    used = _reads([m.eqs[n].expr for n in need] + [m.dots[x].expr for x in states], rl_syms) | set(states)
+    _locals_params(m, w, names, "in->p", used)
+    _locals_fixed(w, names, fixed, used)
+    for x in states:
+        w(f"    double *const y_{x} = in->y[S_{x}];")
+    w("    for (size_t i = begin; i < end; i++) {")
+    if any(n in used for n in m.inputs):
+        w("        const size_t c = in->cells[i];")
+    _locals_states(m, w, names, states, None, "i", used, indent="        ")
+    _locals_inputs(m, w, names, "c", used, indent="        ")
+    for n in need:
+        w(f"        const double {names[n]} = {cexpr(m.eqs[n].expr, names)};")
+    for x in states:
+        rate = cexpr(m.dots[x].expr, names)
+        if sch[x].kind == "rl":
+            a, b = sch[x].a, sch[x].b
+            xinf = c_of_sympy(-a / b, names)
+            tau = c_of_sympy(-1 / b, names)
+            w("        if (fe) {")
+            w(f"            y_{x}[i] = {names[x]} + dt * ({rate});")
+            w(f"        }} else {{ /* Rush-Larsen: {x}_inf + ({x} - {x}_inf) exp(-dt / tau_{x}) */")
+            w(f"            const double {x}_inf_ = {xinf};")
+            w(f"            const double {x}_tau_ = {tau};")
+            w(f"            y_{x}[i] = {x}_inf_ + ({names[x]} - {x}_inf_) * exp(-dt / {x}_tau_);")
+            w("        }")
+        else:
+            w(f"        y_{x}[i] = {names[x]} + dt * ({rate}); /* forward Euler */")
+    w("    }")
+    w("    for (size_t i = begin; i < end; i++)")
+    w("        model_outputs(in, i);")
+    w("}")
+    w("")
+    w("static int model_step(void *inst, double t_ms, double dt_ms)")
+    w("{")
+    w("    model_inst *in = inst;")
+    w("    (void)t_ms;")
+    w("    if (!(dt_ms > 0.0))")
+    w("        return in->host->error(in->hctx, CARDEM_EUNSTABLE, \"step dt_ms = %g must be positive\", dt_ms);")
+    w("    in->dt_ms = dt_ms;")
+    w("    return in->host->parallel_for(in->hctx, in->n, model_range, in);")
+    w("}")
+    w("")
+    w("static size_t model_states(void *inst, cardem_state_array *out)")
+    w("{")
+    w("    model_inst *in = inst;")
+    w("    if (out)")
+    w("        for (int s = 0; s < N_STATES; s++)")
+    w("            out[s] = (cardem_state_array){state_names[s], state_units[s], in->y[s], in->n, 1};")
+    w("    return N_STATES;")
+    w("}")
+    w("")
+    w("static int model_state_range(void *inst, size_t a, double *min_value, double *max_value)")
+    w("{")
+    w("    (void)inst;")
+    w("    if (a >= N_STATES || !state_bounded[a])")
+    w("        return 0;")
+    w("    *min_value = state_min[a];")
+    w("    *max_value = state_max[a];")
+    w("    return 1;")
+    w("}")
+    w("")
+    w("static int model_restored(void *inst)")
+    w("{")
+    w("    model_inst *in = inst;")
+    w("    for (size_t i = 0; i < in->n; i++)")
+    w("        model_outputs(in, i);")
+    w("    return CARDEM_OK;")
+    w("}")
+    w("")
+    w("static const cardem_module_desc model_desc = {")
+    w("    .abi_major = CARDEM_ABI_MAJOR,")
+    w("    .abi_minor = CARDEM_ABI_MINOR,")
+    w(f"    .name = {cstr(name)},")
+    w(f"    .version = {cstr(m.version)},")
+    w("    .stage = CARDEM_STAGE_IONIC,")
+    w(f"    .summary = {cstr(m.summary)},")
+    w(f"    .reference = {cstr(m.reference)},")
+    w("    .params = params,")
+    w("    .n_params = P_COUNT,")
+    w("    .fields = fields,")
+    w("    .n_fields = CARDEM_COUNT(fields),")
+    w("    .ops = {.create = model_create, .init = model_init, .step = model_step, .states = model_states,")
+    w("            .restored = model_restored, .destroy = model_destroy},")
+    w("    .state_range = model_state_range,")
+    w("};")
+    w("")
+    w("CARDEM_MODULE_DEFINE(model_desc)")
+    report = {"module": name, "model": m.name, "source": rel, "sha1": digest,
+              "schemes": {x: {"scheme": sch[x].kind, "why": sch[x].why} for x in states},
+              "fixed_equations": fixed, "per_cell_equations": need}
+    return "\n".join(L) + "\n", report
+
+
+def _all_names(m):
+    s = set()
+    for st in list(m.eqs.values()) + list(m.dots.values()) + m.outputs:
+        s.update(st.expr.names())
+    return s
+
+
+def _reads_input_or_t(m, n, memo=None):
+    memo = {} if memo is None else memo
+    if n in memo:
+        return memo[n]
+    r = False
+    for x in m.eqs[n].expr.names():
+        if x in m.inputs or x == "t" or (x in m.eqs and _reads_input_or_t(m, x, memo)):
+            r = True
+            break
+    memo[n] = r
+    return r
+
+
+def _closure(m, exprs, percell, start=None):
+    """The per-cell equations the expressions need, in the checker's order."""
+    want = set(start or ())
+    stack = [n for e in exprs for n in e.names()]
+    while stack:
+        n = stack.pop()
+        if n in m.eqs and n in percell and n not in want:
+            want.add(n)
+            stack.extend(m.eqs[n].expr.names())
+        elif n in m.eqs and n in percell:
+            continue
+    return [n for n in m.order if n in want]
+
+
+def _unit_text(m, n):
+    st = m.eqs[n]
+    return st.unit or show(m.units[n]).split(" (")[0]
+
+
+def _reads(exprs, syms=()):
+    """Every name the expressions (nodes) and sympy expressions read."""
+    out = set()
+    for e in exprs:
+        out.update(e.names())
+    for e in syms:
+        out.update(str(x) for x in e.free_symbols)
+    return out
+
+
+def _locals_params(m, w, names, arr, used, indent="    "):
+    for p in m.params:
+        if p in used:
+            w(f"{indent}const double {names[p]} = {arr}[P_{p}];")
+    for c, st in m.consts.items():
+        if c in used:
+            w(f"{indent}const double {names[c]} = {cnum(st.value)}; /* [{st.unit}] */")
+
+
+def _locals_fixed(w, names, fixed, used, indent="    "):
+    for n in fixed:
+        if n in used:
+            w(f"{indent}const double {names[n]} = in->{names[n]};")
+
+
+def _locals_states(m, w, names, states, arr, idx, used, indent="    "):
+    for x in states:
+        if x in used:
+            src = f"{arr}[S_{x}][{idx}]" if arr else f"y_{x}[{idx}]"
+            w(f"{indent}const double {names[x]} = {src};")
+
+
+def _locals_inputs(m, w, names, cell, used, indent="    "):
+    for n, st in m.inputs.items():
+        if n not in used:
+            continue
+        if st.optional:
+            w(f"{indent}const double {names[n]} = in->in_{n} ? in->in_{n}[{cell}] : 0.0;")
+        else:
+            w(f"{indent}const double {names[n]} = in->in_{n}[{cell}];")

@@ -1,0 +1,77 @@
+#!/usr/bin/python3
+"""The MacCannell fibroblast generated from its model file
+(fibroblast_maccannell2007_cdm, modules/ionic/cdm/) against the hand-written
+module (fibroblast_maccannell2007) in one run: each module on a fibroblast
+coupled to a paced colman2013 myocyte and on one given a 20 pA, 300 ms pulse,
+1000 ms at dt 0.02 ms. V, r and s of each pair agree within 1e-9 relative
+(1e-9 absolute for the gates) at every step, with scheme rl (default) and with
+scheme fe (the generated module's forward Euler against itself at rl: the
+scheme changes the gates, so they must differ).
+
+usage: test_modelgen_equivalence.py CARDEM"""
+import os
+import subprocess
+import shutil
+import sys
+import tempfile
+
+import h5py
+import numpy as np
+
+cardem = sys.argv[1]
+W = tempfile.mkdtemp(prefix="cardem_fbgen_")
+PIPE = """description: hand-written against generated MacCannell fibroblast
+tissue: {layout: cells, count: 6, edges: [[0, 1], [2, 3]]}
+time: {duration_ms: 1000, dt_ms: 0.02}
+populations:
+  myocytes: {cells: [0, 2]}
+  hand: {cells: [1, 4]}
+  gen: {cells: [3, 5]}
+stages:
+  coupling: {module: gap_junction, D_nS: 600, G_mf_nS: 2, G_ff_nS: 2}
+  ionic:
+    - {module: colman2013, population: myocytes}
+    - {module: fibroblast_maccannell2007, population: hand}
+    - {module: fibroblast_maccannell2007_cdm, population: gen%s}
+  mechanics: {module: static_grid}
+stimuli:
+  - {name: pace, t_ms: 10, duration_ms: 2, amplitude_nA: 2, region: {cells: [0, 2]}}
+  - {name: pulse, t_ms: 100, duration_ms: 300, amplitude_nA: 0.02, region: {cells: [4, 5]}}
+probes:
+  - {label: hand_coupled, cell: 1, fields: [Vm], states: all}
+  - {label: gen_coupled, cell: 3, fields: [Vm], states: all}
+  - {label: hand_pulsed, cell: 4, fields: [Vm], states: all}
+  - {label: gen_pulsed, cell: 5, fields: [Vm], states: all}
+output: {file: out.h5}
+"""
+
+
+def run(extra, name):
+    path = os.path.join(W, name + ".yaml")
+    with open(path, "w") as fh:
+        fh.write(PIPE % extra)
+    out = os.path.join(W, name + ".h5")
+    subprocess.run([cardem, "run", path, "--output", out, "--quiet", "--threads", "1"], check=True)
+    with h5py.File(out, "r") as f:     # probes/LABEL/Vm and probes/LABEL/ionic/{V, r, s}
+        return {lab: {"Vm": f[f"probes/{lab}/Vm"][:], **{k: f[f"probes/{lab}/ionic/{k}"][:] for k in "Vrs"}}
+                for lab in f["probes"]}
+
+
+rl = run("", "rl")
+worst = 0.0
+for kind in ("coupled", "pulsed"):
+    h, g = rl[f"hand_{kind}"], rl[f"gen_{kind}"]
+    for name in ("Vm", "V", "r", "s"):
+        a, b = h[name], g[name]
+        assert a.shape == b.shape and a.size > 40000, (kind, name, a.shape, b.shape)
+        err = float(np.max(np.abs(a - b) / np.maximum(1.0 if name in ("Vm", "V") else 1e-9, np.abs(a))))
+        worst = max(worst, err)
+        assert err < 1e-9, f"{kind} {name}: hand-written and generated differ by {err:.3g} (relative)"
+    span = np.ptp(h["Vm"])
+    assert span > (5.0 if kind == "coupled" else 10.0), (kind, span)      # the cell did something
+fe = run(", scheme: fe", "fe")
+d = np.max(np.abs(fe["gen_pulsed"]["r"] - rl["gen_pulsed"]["r"]))
+assert 1e-9 < d < 1e-3, f"scheme fe against rl: r differs by {d:.3g}"
+print(f"generated fibroblast: ok (largest relative difference to the hand-written module {worst:.2e}; "
+      f"fe vs rl on r {d:.2e})")
+shutil.rmtree(W)
