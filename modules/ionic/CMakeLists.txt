@@ -34,3 +34,7 @@ endfunction()
 # The MacCannell fibroblast again, from its model file: checked against the
 # hand-written module above (ctest modelgen_fibroblast_equivalence).
 cardem_generated_module(fibroblast_maccannell2007_cdm cdm/fibroblast_maccannell2007.cdm)
+# Courtemanche 1998 from its model file: checked against the hand-written
+# courtemanche1998 (scheme rush_larsen, rates direct, ca_step free) on ten
+# beats (ctest modelgen_crn_equivalence).
+cardem_generated_module(courtemanche1998_cdm cdm/courtemanche1998.cdm)

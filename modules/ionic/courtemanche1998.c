@@ -56,6 +56,7 @@ enum {
     P_RATES,
     P_SIMD,
     P_TROPONIN,
+    P_CA_STEP,
     P_COUNT
 };
 
@@ -123,6 +124,11 @@ static const cardem_param_decl crn_params[P_COUNT] = {
     [P_RATES] = CRN_FAMILY_RATES_PARAM(RATES_DEFAULT),
     [P_SIMD] = CRN_FAMILY_SIMD_PARAM(1.0),
     [P_TROPONIN] = CRN_FAMILY_TROPONIN_PARAM,
+    [P_CA_STEP] = {"ca_step", CARDEM_PARAM_CHOICE, 0.0, "1", 0.0, 1.0,
+                   "the buffered Ca2+ pools (Cai, Ca_rel): totals (forward Euler on free + bound, then the free value "
+                   "by Newton: Ca2+ conserved to rounding) or free (forward Euler on the free values with the "
+                   "buffering factors of eqs. 23-27, as the paper and a generated module step them)",
+                   "totals|free"},
 };
 
 /* ------------------------------------------------------------------ */
@@ -164,6 +170,7 @@ static int crn_create(const cardem_module_ctx *ctx, void **out)
     p->rate_table = (int)v[P_RATES];
     setup.simd = (int)v[P_SIMD];
     setup.troponin = (int)v[P_TROPONIN];
+    p->step_ca_totals = v[P_CA_STEP] == 0.0;
     crn1998_initial_state(setup.y0);
     return crn_family_create(ctx, &setup, out);
 }
@@ -172,7 +179,7 @@ static const cardem_module_desc crn_desc = {
     .abi_major = CARDEM_ABI_MAJOR,
     .abi_minor = CARDEM_ABI_MINOR,
     .name = "courtemanche1998",
-    .version = "2.0.0",
+    .version = "2.1.0",
     .stage = CARDEM_STAGE_IONIC,
     .summary = "Courtemanche-Ramirez-Nattel 1998 human atrial cell model "
                "(21 states, Rush-Larsen gates, forward Euler otherwise)",

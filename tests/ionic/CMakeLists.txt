@@ -64,3 +64,8 @@ add_test(NAME colman2013_initial_state
                  $<TARGET_FILE:cardem> ${PROJECT_SOURCE_DIR})
 set_tests_properties(colman2013_initial_state PROPERTIES TIMEOUT 120 LABELS "ionic"
                      ENVIRONMENT "${CARDEM_TEST_ENV}")
+# courtemanche1998_cdm, generated from its model file by cardem-modelgen, against the hand-written module on the
+# same scheme over ten beats: every state within 1e-9 relative, each beat's biomarkers within 1e-6
+add_test(NAME modelgen_crn_equivalence
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_modelgen_crn.py $<TARGET_FILE:cardem>)
+set_tests_properties(modelgen_crn_equivalence PROPERTIES TIMEOUT 120 LABELS "ionic" ENVIRONMENT "${CARDEM_TEST_ENV}")

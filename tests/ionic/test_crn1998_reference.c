@@ -453,7 +453,7 @@ START_TEST(test_descriptor)
     ck_assert_uint_eq(d->abi_major, CARDEM_ABI_MAJOR);
     ck_assert_uint_eq(d->abi_minor, CARDEM_ABI_MINOR);
     ck_assert_str_eq(d->name, "courtemanche1998");
-    ck_assert_str_eq(d->version, "2.0.0");
+    ck_assert_str_eq(d->version, "2.1.0");
     ck_assert_int_eq(d->stage, CARDEM_STAGE_IONIC);
     ck_assert(d->ops.create != NULL);
     ck_assert(d->ops.step != NULL);

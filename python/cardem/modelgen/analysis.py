@@ -82,16 +82,18 @@ class Scheme:
     """How a state is stepped: 'rl' with its coefficients a, b (sympy, in the model's symbols with the
     equations that do not depend on the state left as symbols), or 'fe' and why."""
 
-    def __init__(self, state, kind, a=None, b=None, why=""):
+    def __init__(self, state, kind, a=None, b=None, why="", frozen=()):
         self.state, self.kind, self.a, self.b, self.why = state, kind, a, b, why
+        self.frozen = list(frozen)   # equations depending on the state, taken at the start of the step
 
 
 CONST, LINEAR, NONLINEAR = 0, 1, 2
 
 
-def linearity(m, node, x, memo):
+def linearity(m, node, x, memo, through=True):
     """CONST (free of x), LINEAR (a + b x, a and b free of x) or NONLINEAR, by the expression's structure
-    (equations read through; memo: {equation: its linearity in x})."""
+    (memo: {equation: its linearity in x}); through=False takes the equations it reads as given (the rate
+    as written: (x_inf - x) / tau is linear in x even where x_inf depends on x)."""
     k = node.kind
     if k == "num":
         return CONST
@@ -99,12 +101,12 @@ def linearity(m, node, x, memo):
         n = node.value
         if n == x:
             return LINEAR
-        if n in m.eqs:
+        if n in m.eqs and through:
             if n not in memo:
                 memo[n] = linearity(m, m.eqs[n].expr, x, memo)
             return memo[n]
         return CONST
-    a = [linearity(m, c, x, memo) for c in node.args]
+    a = [linearity(m, c, x, memo, through) for c in node.args]
     if k == "neg":
         return a[0]
     if k == "bin":
@@ -129,7 +131,16 @@ def schemes(m):
     dep = depends(m)
     out = {}
     for x in m.states:
+        if m.states[x].euler:
+            out[x] = Scheme(x, "fe", why="declared euler in the model")
+            continue
         lin = linearity(m, m.dots[x].expr, x, {})
+        frozen = []
+        if lin == NONLINEAR and linearity(m, m.dots[x].expr, x, {}, through=False) == LINEAR:
+            # linear as written: Rush-Larsen with the coefficients at the start of the step (the usual
+            # convention for gates whose x_inf or tau depends on the gate itself, e.g. CRN's u and v)
+            frozen = [n for n in m.dots[x].expr.names() if n in m.eqs and x in dep[n]]
+            lin = LINEAR
         if lin == NONLINEAR:
             out[x] = Scheme(x, "fe", why="its rate is not linear in it")
             continue
@@ -137,9 +148,10 @@ def schemes(m):
             out[x] = Scheme(x, "fe", why="its rate does not depend on it")
             continue
         f = to_sympy(m.dots[x].expr, sym)
-        for n in reversed(m.order):     # inline the equations whose value depends on x, outermost first
-            if x in dep[n] and f.has(sym[n]):
-                f = f.subs(sym[n], to_sympy(m.eqs[n].expr, sym))
+        if not frozen:
+            for n in reversed(m.order):     # inline the equations whose value depends on x, outermost first
+                if x in dep[n] and f.has(sym[n]):
+                    f = f.subs(sym[n], to_sympy(m.eqs[n].expr, sym))
         xs = sym[x]
         b = sympy.diff(f, xs)
         a = f.subs(xs, 0)
@@ -148,7 +160,9 @@ def schemes(m):
         if b == 0:
             out[x] = Scheme(x, "fe", why="its rate does not depend on it")
             continue
-        out[x] = Scheme(x, "rl", a=a, b=b, why="linear in itself")
+        out[x] = Scheme(x, "rl", a=a, b=b, why="linear in itself" if not frozen else
+                        f"linear as written; {', '.join(frozen)} depend{'s' if len(frozen) == 1 else ''} on it and "
+                        f"{'is' if len(frozen) == 1 else 'are'} frozen over the step", frozen=frozen)
     return out
 
 
@@ -162,10 +176,10 @@ def initial_values(m, sch=None):
     env.update({n: 0.0 for n in m.inputs})
     steady = [x for x, st in m.states.items() if st.value == "steady"]
     for x in steady:
-        if sch[x].kind != "rl":
-            raise ModelError(f"{m.where(m.states[x])}: state {x} = steady: "
-                             f"{sch[x].why.replace(' it', ' ' + x)}, so {x} has no steady value of its own; give a "
-                             f"number")
+        if sch[x].kind != "rl" or sch[x].frozen:
+            why = f"its rate is not linear in {x}" if sch[x].frozen else sch[x].why.replace(" it", " " + x)
+            raise ModelError(f"{m.where(m.states[x])}: state {x} = steady: {why}, so {x} has no steady value of "
+                             f"its own; give a number")
     env.update({x: st.value for x, st in m.states.items() if st.value != "steady"})
     sym = symbols(m)
     dep = depends(m)

@@ -56,7 +56,7 @@ TOKEN = re.compile(r"""
 """, re.X)
 
 KEYWORDS = ("model", "version", "summary", "reference", "param", "const", "state", "membrane", "input",
-            "output", "in", "steady", "optional")
+            "output", "in", "steady", "optional", "euler")
 FUNCTIONS = {"exp": 1, "expm1": 1, "log": 1, "log10": 1, "log1p": 1, "sqrt": 1, "abs": 1, "sin": 1, "cos": 1,
              "tanh": 1, "floor": 1, "pow": 2, "min": 2, "max": 2, "if": 3}
 RESERVED = set(KEYWORDS) | set(FUNCTIONS) | {"t", "dot", "and", "or", "not"}
@@ -118,7 +118,7 @@ class Stmt:
     def __init__(self, kind, name, line, col, **kw):
         self.kind, self.name, self.line, self.col = kind, name, line, col
         self.value = self.unit = self.range = self.doc = self.expr = None
-        self.optional = False
+        self.optional = self.euler = False
         self.unit_line = None
         self.__dict__.update(kw)
 
@@ -178,7 +178,7 @@ class _Parser:
         return p.text[1:-1].strip(), p.line
 
     def tail(self, st):
-        """[in [MIN, MAX]] ["doc"] at the end of a declaration."""
+        """[in [MIN, MAX]] [euler] ["doc"] at the end of a declaration (euler: states only)."""
         if self.at("in"):
             self.take()
             tok = self.peek()
@@ -196,6 +196,11 @@ class _Parser:
             if not lo <= hi:
                 raise self.err(f"range [{body}]: MIN must not exceed MAX", tok)
             st.range = (lo, hi)
+        if self.at("euler"):
+            tok = self.take()
+            if st.kind != "state":
+                raise self.err("'euler' belongs to a state (step it by forward Euler)", tok)
+            st.euler = True
         if self.peek() is not None and self.peek().kind == "str":
             st.doc = self.take().text[1:-1]
         self.done()
