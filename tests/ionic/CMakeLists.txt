@@ -69,3 +69,9 @@ set_tests_properties(colman2013_initial_state PROPERTIES TIMEOUT 120 LABELS "ion
 add_test(NAME modelgen_crn_equivalence
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_modelgen_crn.py $<TARGET_FILE:cardem>)
 set_tests_properties(modelgen_crn_equivalence PROPERTIES TIMEOUT 120 LABELS "ionic" ENVIRONMENT "${CARDEM_TEST_ENV}")
+# a model with a removable 0/0 rate and a pole through cardem-modelgen: both reported, the module compiled with
+# -Werror and run from V at the 0/0 point exactly steps the gate with the rate's limit
+add_test(NAME modelgen_singular
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_modelgen_singular.py $<TARGET_FILE:cardem>
+                 ${PROJECT_SOURCE_DIR}/include)
+set_tests_properties(modelgen_singular PROPERTIES TIMEOUT 120 LABELS "ionic" ENVIRONMENT "${CARDEM_TEST_ENV}")

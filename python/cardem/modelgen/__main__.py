@@ -87,6 +87,16 @@ def main(argv):
         print(f"{a.output}: module {rep['module']} from {a.model}: {len(rep['schemes'])} states "
               f"(Rush-Larsen: {', '.join(rl) or 'none'}), {len(rep['per_cell_equations'])} equations per cell, "
               f"{len(rep['fixed_equations'])} fixed by the parameters")
+        sp = rep["singular_points"]
+        if sp:
+            print(f"  singular points: {sum(p['removable'] for p in sp)} removable (0/0, replaced by their Taylor "
+                  f"polynomial near the point), {sum(not p['removable'] for p in sp)} poles")
+            for p in sp:
+                print(f"    {p['equation']} (line {p['line']}) at V = {p['V0_mV']:.10g} mV: " +
+                      (f"limit {p['limit']:.10g}, within {p['window_mV']:.3g} mV, largest relative error "
+                       f"{p['max_rel_error']:.2g}" if p["removable"] else "pole, left as written"))
+        for n in rep["singular_notes"]:
+            print(f"    note: {n}")
         return 0
     lines, d = report(m)
     if a.json:

@@ -25,15 +25,18 @@ def symbols(m):
     return {n: sympy.Symbol(n, real=True) for n in names}
 
 
-def to_sympy(node, sym):
-    """The sympy expression of a node, names as symbols (equations not inlined)."""
+def to_sympy(node, sym, rational=False):
+    """The sympy expression of a node, names as symbols (equations not inlined); rational: numbers as the
+    exact rationals of their decimals (so that zeros and limits come out exact)."""
     k = node.kind
     if k == "num":
         v = node.value
+        if rational:
+            return sympy.Rational(repr(v))
         return sympy.Integer(int(v)) if float(v).is_integer() and abs(v) < 1e15 else sympy.Float(repr(v), 17)
     if k == "name":
         return sym[node.value]
-    a = [to_sympy(x, sym) for x in node.args]
+    a = [to_sympy(x, sym, rational) for x in node.args]
     if k == "neg":
         return -a[0]
     if k == "bin":

@@ -15,7 +15,7 @@ import os
 
 from sympy.printing.c import C99CodePrinter
 
-from . import analysis
+from . import analysis, singular
 from .model import ModelError, show
 
 GENERATOR = "cardem-modelgen 0.1"
@@ -43,41 +43,52 @@ def cnum(v):
 _PREC = {"||": 1, "&&": 2, "cmp": 3, "+": 4, "-": 4, "*": 5, "/": 5, "neg": 6, "atom": 7}
 
 
-def cexpr(node, names):
-    """C text of an expression node with the brackets C needs; names maps a model name to its C spelling."""
-    return _cx(node, names)[0]
+def cexpr(node, names, guards=None):
+    """C text of an expression node with the brackets C needs; names maps a model name to its C spelling;
+    guards maps id() of a quotient node with a removable singular point to its singular.Point."""
+    return _cx(node, names, guards or {})[0]
 
 
-def _cx(node, names):
+def _cx(node, names, guards):
     """(text, precedence) of a node."""
     k = node.kind
+    if k == "bin" and node.value == "/" and id(node) in guards:
+        p = guards[id(node)]
+        del guards[id(node)]            # print the quotient itself below, once
+        direct = _cx(node, names, guards)[0]
+        guards[id(node)] = p
+        V = names[p.vname]
+        d = f"{V} + {cnum(-p.v0)}" if p.v0 < 0 else f"{V} - {cnum(p.v0)}"
+        c0, c1, c2 = (cnum(c) if c >= 0 else f"({cnum(c)})" for c in p.coeffs)
+        return (f"(fabs({d}) < {cnum(p.window)} ? {c0} + ({d}) * ({c1} + ({d}) * {c2}) : {direct})",
+                _PREC["atom"])
     if k == "num":
         t = cnum(node.value)
         return (t, _PREC["neg"]) if t.startswith("-") else (t, _PREC["atom"])
     if k == "name":
         return names[node.value], _PREC["atom"]
     if k == "neg":
-        t, p = _cx(node.args[0], names)
+        t, p = _cx(node.args[0], names, guards)
         return "-" + (t if p > _PREC["neg"] else f"({t})"), _PREC["neg"]
     if k == "bin" and node.value == "^":
-        return f"pow({cexpr(node.args[0], names)}, {cexpr(node.args[1], names)})", _PREC["atom"]
+        return f"pow({_cx(node.args[0], names, guards)[0]}, {_cx(node.args[1], names, guards)[0]})", _PREC["atom"]
     if k in ("bin", "cmp", "and", "or"):
         op = {"and": "&&", "or": "||"}.get(k, node.value)
         me = _PREC["cmp"] if k == "cmp" else _PREC[op]
-        (lt, lp), (rt, rp) = _cx(node.args[0], names), _cx(node.args[1], names)
+        (lt, lp), (rt, rp) = _cx(node.args[0], names, guards), _cx(node.args[1], names, guards)
         lt = lt if lp >= me and not (k == "cmp" and lp == me) else f"({lt})"
         # a right operand of equal precedence keeps its brackets for - and / (and always for comparisons)
         rt = rt if rp > me or (rp == me and op in ("+", "*", "&&", "||")) else f"({rt})"
         return f"{lt} {op} {rt}", me
     if k == "call":
         f = node.value
-        a = [cexpr(x, names) for x in node.args]
+        a = [_cx(x, names, guards)[0] for x in node.args]
         if f == "if":
             return f"({a[0]} ? {a[1]} : {a[2]})", _PREC["atom"]
         f = {"abs": "fabs", "min": "fmin", "max": "fmax"}.get(f, f)
         return f"{f}({', '.join(a)})", _PREC["atom"]
     if k == "not":
-        t, p = _cx(node.args[0], names)
+        t, p = _cx(node.args[0], names, guards)
         return "!" + (t if p >= _PREC["neg"] else f"({t})"), _PREC["neg"]
     raise ValueError(k)
 
@@ -111,6 +122,12 @@ def generate(m, name=None, source_path=None):
     sch = analysis.schemes(m)
     init = analysis.initial_values(m, sch)
     dep = analysis.depends(m)
+    points, sing_notes = singular.find(m)
+    guards = {}
+    for p in points:
+        if p.removable:
+            p.vname = m.membrane.name
+            guards[id(p.node)] = p
     names = {n: cname(n) for n in ["t"] + list(m.params) + list(m.consts) + list(m.states) + list(m.inputs)
              + list(m.eqs)}
     # equations of parameters and constants alone: once, in create
@@ -133,6 +150,12 @@ def generate(m, name=None, source_path=None):
     for x in states:
         w(f" *   {x}: " + ("Rush-Larsen (linear in itself)" if sch[x].kind == "rl" else
                            f"forward Euler ({sch[x].why})"))
+    if points or sing_notes:
+        w(" * Singular points (docs/model-format.md, \"Singular points\"):")
+        for p in points:
+            w(" *   " + p.describe())
+        for n in sing_notes:
+            w(" *   " + n)
     w(" * scheme: fe steps every state by forward Euler. Everything from the values at the start of the step;")
     w(" * the outputs at the end of it. */")
     w("#include <cardem/module.h>")
@@ -248,7 +271,7 @@ def generate(m, name=None, source_path=None):
         w("    {")
         _locals_params(m, w, names, "in->p", _reads([m.eqs[n].expr for n in fixed]), indent="        ")
         for n in fixed:
-            w(f"        const double {names[n]} = {cexpr(m.eqs[n].expr, names)};")
+            w(f"        const double {names[n]} = {cexpr(m.eqs[n].expr, names, guards)};")
             w(f"        in->{names[n]} = {names[n]};")
         w("    }")
     w("    for (int s = 0; s < N_STATES; s++) {")
@@ -274,12 +297,12 @@ def generate(m, name=None, source_path=None):
         _locals_states(m, w, names, states, "in->y", "i", used)
         _locals_inputs(m, w, names, "c", used)
         for n in need_out:
-            w(f"    const double {names[n]} = {cexpr(m.eqs[n].expr, names)};")
+            w(f"    const double {names[n]} = {cexpr(m.eqs[n].expr, names, guards)};")
     for n, _, _, o in outs:
         if o is None:
             w(f"    in->out_Vm[c] = in->y[S_{m.membrane.name}][i];")
         else:
-            w(f"    in->out_{n}[c] = {cexpr(o.expr, names)};")
+            w(f"    in->out_{n}[c] = {cexpr(o.expr, names, guards)};")
     w("}")
     w("")
     # init
@@ -322,9 +345,9 @@ def generate(m, name=None, source_path=None):
     _locals_states(m, w, names, states, None, "i", used, indent="        ")
     _locals_inputs(m, w, names, "c", used, indent="        ")
     for n in need:
-        w(f"        const double {names[n]} = {cexpr(m.eqs[n].expr, names)};")
+        w(f"        const double {names[n]} = {cexpr(m.eqs[n].expr, names, guards)};")
     for x in states:
-        rate = cexpr(m.dots[x].expr, names)
+        rate = cexpr(m.dots[x].expr, names, guards)
         if sch[x].kind == "rl":
             a, b = sch[x].a, sch[x].b
             xinf = c_of_sympy(-a / b, names)
@@ -400,7 +423,11 @@ def generate(m, name=None, source_path=None):
     w("CARDEM_MODULE_DEFINE(model_desc)")
     report = {"module": name, "model": m.name, "source": rel, "sha1": digest,
               "schemes": {x: {"scheme": sch[x].kind, "why": sch[x].why} for x in states},
-              "fixed_equations": fixed, "per_cell_equations": need}
+              "fixed_equations": fixed, "per_cell_equations": need,
+              "singular_points": [{"equation": p.eq, "line": p.line, "V0_mV": p.v0, "removable": p.removable,
+                                   "limit": p.coeffs[0] if p.removable else None,
+                                   "window_mV": p.window, "max_rel_error": getattr(p, "max_rel_error", None)}
+                                  for p in points], "singular_notes": sing_notes}
     return "\n".join(L) + "\n", report
 
 
