@@ -24,7 +24,7 @@ target_compile_definitions(membw PRIVATE _GNU_SOURCE)
 target_compile_definitions(mathbench PRIVATE _GNU_SOURCE)
 target_compile_definitions(gather_bench PRIVATE _GNU_SOURCE)
 set_target_properties(membw mathbench gather_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
-add_custom_target(bench DEPENDS membw mathbench gather_bench cardem courtemanche1998 colman2013)
+add_custom_target(bench DEPENDS membw mathbench gather_bench cardem courtemanche1998 colman2013 courtemanche1998_cdm)
 
 # dem_kernel_bench: the DEM kernel alone on M.yaml's tissue (1 and 2
 # threads, bond-steps/s; bench/README.md). ctest dem_bench_kernel_quick runs
@@ -49,6 +49,8 @@ if(BUILD_TESTING)
   set(_b ${CMAKE_CURRENT_SOURCE_DIR})
   cardem_bench_quick_test(crn_bench_quick courtemanche1998-rush_larsen-direct_bench.md
     --expect "^\\| 2 \\| [0-9]+ \\| [0-9.e+]+ \\|" -- ${_b}/run_crn_bench.sh --quick --no-build)
+  cardem_bench_quick_test(modelgen_bench_quick modelgen_bench.md
+    --expect "^\\| 2 \\| [0-9.e+]+ \\| [0-9.e+]+ \\| [0-9.]+ \\|" -- ${_b}/run_modelgen_bench.sh --quick)
   cardem_bench_quick_test(em_bench_quick em_bench.md
     --expect "^\\| rice2008 \\| em_drv_rice - em_drv \\| -?[0-9.]+ \\|" -- ${_b}/run_em_bench.sh --quick --no-build)
   cardem_bench_quick_test(rice_simd_bench_quick rice_simd_bench.md
