@@ -30,6 +30,11 @@ function(cardem_generated_module name model)
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${model} ${gen_py}
     COMMENT "cardem-modelgen: ${name} from ${model}" VERBATIM)
   cardem_add_module(${name} SOURCES ${out})
+  # the vector kernel (simd: auto): -fno-math-errno and -fno-trapping-math let GCC vectorise the lanes loop
+  # with glibc's libmvec; neither changes a value of the scalar code
+  target_compile_options(${name} PRIVATE -fopenmp-simd -fno-math-errno -fno-trapping-math)
+  target_compile_definitions(${name} PRIVATE CDM_OPENMP_SIMD)
+  target_link_libraries(${name} PRIVATE ${CRN1998_SIMD_LIBS})
 endfunction()
 # The MacCannell fibroblast again, from its model file: checked against the
 # hand-written module above (ctest modelgen_fibroblast_equivalence).

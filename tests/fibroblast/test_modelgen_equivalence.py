@@ -4,9 +4,10 @@
 module (fibroblast_maccannell2007) in one run: each module on a fibroblast
 coupled to a paced colman2013 myocyte and on one given a 20 pA, 300 ms pulse,
 1000 ms at dt 0.02 ms. V, r and s of each pair agree within 1e-9 relative
-(1e-9 absolute for the gates) at every step, with scheme rl (default) and with
-scheme fe (the generated module's forward Euler against itself at rl: the
-scheme changes the gates, so they must differ).
+at every step: bit for bit with simd off (the generated expressions are the
+hand-written arithmetic), within 1e-9 with the vector kernel (simd auto, the
+default; glibc's libmvec is within 4 ulp of libm); and with scheme fe the
+gates must move (the generated module's forward Euler against its own rl).
 
 usage: test_modelgen_equivalence.py CARDEM"""
 import os
@@ -57,21 +58,30 @@ def run(extra, name):
                 for lab in f["probes"]}
 
 
+def worst_difference(r):
+    worst = 0.0
+    for kind in ("coupled", "pulsed"):
+        h, g = r[f"hand_{kind}"], r[f"gen_{kind}"]
+        for name in ("Vm", "V", "r", "s"):
+            a, b = h[name], g[name]
+            assert a.shape == b.shape and a.size > 40000, (kind, name, a.shape, b.shape)
+            err = float(np.max(np.abs(a - b) / np.maximum(1.0 if name in ("Vm", "V") else 1e-9, np.abs(a))))
+            worst = max(worst, err)
+            assert err < 1e-9, f"{kind} {name}: hand-written and generated differ by {err:.3g} (relative)"
+        span = np.ptp(h["Vm"])
+        assert span > (5.0 if kind == "coupled" else 10.0), (kind, span)      # the cell did something
+    return worst
+
+
+# the scalar step evaluates the hand-written module's arithmetic: the same bits; the vector step (libmvec,
+# within 4 ulp) within round-off
+scalar = worst_difference(run(", simd: off", "scalar"))
+assert scalar == 0.0, f"simd off: generated and hand-written differ by {scalar:.3g}; they should be bit for bit"
 rl = run("", "rl")
-worst = 0.0
-for kind in ("coupled", "pulsed"):
-    h, g = rl[f"hand_{kind}"], rl[f"gen_{kind}"]
-    for name in ("Vm", "V", "r", "s"):
-        a, b = h[name], g[name]
-        assert a.shape == b.shape and a.size > 40000, (kind, name, a.shape, b.shape)
-        err = float(np.max(np.abs(a - b) / np.maximum(1.0 if name in ("Vm", "V") else 1e-9, np.abs(a))))
-        worst = max(worst, err)
-        assert err < 1e-9, f"{kind} {name}: hand-written and generated differ by {err:.3g} (relative)"
-    span = np.ptp(h["Vm"])
-    assert span > (5.0 if kind == "coupled" else 10.0), (kind, span)      # the cell did something
+worst = worst_difference(rl)
 fe = run(", scheme: fe", "fe")
 d = np.max(np.abs(fe["gen_pulsed"]["r"] - rl["gen_pulsed"]["r"]))
 assert 1e-9 < d < 1e-3, f"scheme fe against rl: r differs by {d:.3g}"
-print(f"generated fibroblast: ok (largest relative difference to the hand-written module {worst:.2e}; "
-      f"fe vs rl on r {d:.2e})")
+print(f"generated fibroblast: ok (simd off: bit for bit; simd auto: largest relative difference to the hand-written "
+      f"module {worst:.2e}; fe vs rl on r {d:.2e})")
 shutil.rmtree(W)

@@ -5,9 +5,10 @@ cardem-modelgen, against the hand-written courtemanche1998 on the same scheme
 with the coefficients at the start of the step, forward Euler for V, Nai, Ki
 and the free Ca2+ pools) in one run: one cell each, paced ten times at 1 Hz
 (2 nA, 2 ms), 10 s at dt 0.02 ms. Every state within 1e-9 relative at every
-step (V relative to max(|V|, 1 mV)), and the biomarkers of each beat
-(activation time, dV/dt max, peak, APD90 by cardem.biomarkers) within 1e-6
-(round-off of the interpolated crossings).
+step (V relative to max(|V|, 1 mV)) with the generated module's scalar step
+(simd off), within 1e-8 with its vector kernel (simd auto, libmvec), and the
+biomarkers of each beat (activation time, dV/dt max, peak, APD90 by
+cardem.biomarkers) within 1e-6 in both (round-off of the interpolated crossings).
 
 usage: test_modelgen_crn.py CARDEM"""
 import os
@@ -33,7 +34,7 @@ stages:
   ionic:
     - {{module: courtemanche1998, population: hand, scheme: rush_larsen, rates: direct, simd: off, ca_step: free,
        troponin: ionic}}
-    - {{module: courtemanche1998_cdm, population: gen}}
+    - {{module: courtemanche1998_cdm, population: gen, simd: %s}}
 stimuli:
   - {{name: pacing, start_ms: 10, period_ms: 1000, count: 10, duration_ms: 2, amplitude_nA: 2,
      region: {{index_range: [0, 2]}}}}
@@ -42,28 +43,36 @@ probes:
   - {{label: gen, cell: 1, fields: [Vm, Cai], states: all}}
 output: {{file: {W}/out.h5}}
 """
-path = os.path.join(W, "crn.yaml")
-with open(path, "w") as fh:
-    fh.write(PIPE)
-subprocess.run([cardem, "run", path, "--quiet", "--threads", "1"], check=True)
-with h5py.File(os.path.join(W, "out.h5"), "r") as f:
-    t = f["probes/hand/time_ms"][:]
-    hand = {k: f[f"probes/hand/ionic/{k}"][:] for k in f["probes/hand/ionic"]}
-    gen = {k: f[f"probes/gen/ionic/{k}"][:] for k in f["probes/gen/ionic"]}
-assert sorted(hand) == sorted(gen) and len(hand) == 21, (sorted(hand), sorted(gen))
-worst = {}
-for k in hand:
-    a, b = hand[k], gen[k]
-    scale = np.maximum(np.abs(a), 1.0) if k == "V" else np.maximum(np.abs(a), 1e-300)
-    worst[k] = float(np.max(np.abs(a - b) / scale))
-    assert worst[k] < 1e-9, f"state {k}: generated and hand-written differ by {worst[k]:.3g} relative"
-bh, bg = biomarkers.beats(t, hand["V"]), biomarkers.beats(t, gen["V"])
-assert len(bh) == len(bg) == 10, (len(bh), len(bg))
-for x, y in zip(bh, bg):
-    for key in ("t_act_ms", "dVdt_max", "V_peak_mV", "APD_ms"):
-        assert abs(x[key] - y[key]) <= 1e-6 * max(1.0, abs(x[key])), (key, x[key], y[key])
-assert 250 < bh[-1]["APD_ms"] < 350 and bh[-1]["V_peak_mV"] > 0, bh[-1]       # a CRN action potential
-k = max(worst, key=worst.get)
-print(f"generated CRN: ok (10 beats; largest state difference {worst[k]:.2e} relative, in {k}; "
-      f"APD90 of the last beat {bh[-1]['APD_ms']:.3f} vs {bg[-1]['APD_ms']:.3f} ms)")
+
+def compare(simd, tol):
+    path = os.path.join(W, f"crn_{simd}.yaml")
+    with open(path, "w") as fh:
+        fh.write(PIPE.replace("out.h5", f"out_{simd}.h5") % simd)
+    subprocess.run([cardem, "run", path, "--quiet", "--threads", "1"], check=True)
+    with h5py.File(os.path.join(W, f"out_{simd}.h5"), "r") as f:
+        t = f["probes/hand/time_ms"][:]
+        hand = {k: f[f"probes/hand/ionic/{k}"][:] for k in f["probes/hand/ionic"]}
+        gen = {k: f[f"probes/gen/ionic/{k}"][:] for k in f["probes/gen/ionic"]}
+    assert sorted(hand) == sorted(gen) and len(hand) == 21, (sorted(hand), sorted(gen))
+    worst = {}
+    for k in hand:
+        a, b = hand[k], gen[k]
+        scale = np.maximum(np.abs(a), 1.0) if k == "V" else np.maximum(np.abs(a), 1e-300)
+        worst[k] = float(np.max(np.abs(a - b) / scale))
+        assert worst[k] < tol, f"simd {simd}: state {k}: generated and hand-written differ by {worst[k]:.3g}"
+    bh, bg = biomarkers.beats(t, hand["V"]), biomarkers.beats(t, gen["V"])
+    assert len(bh) == len(bg) == 10, (len(bh), len(bg))
+    for x, y in zip(bh, bg):
+        for key in ("t_act_ms", "dVdt_max", "V_peak_mV", "APD_ms"):
+            assert abs(x[key] - y[key]) <= 1e-6 * max(1.0, abs(x[key])), (simd, key, x[key], y[key])
+    assert 250 < bh[-1]["APD_ms"] < 350 and bh[-1]["V_peak_mV"] > 0, bh[-1]       # a CRN action potential
+    k = max(worst, key=worst.get)
+    return f"simd {simd}: largest state difference {worst[k]:.2e} relative, in {k}; APD90 of the last beat " \
+           f"{bh[-1]['APD_ms']:.3f} vs {bg[-1]['APD_ms']:.3f} ms"
+
+
+# the scalar step: 1e-9 (the item of issue 22); the vector kernel's libmvec is within 4 ulp of libm, and the
+# steep SR release switch (v_inf, a sigmoid of width 1.4e-15 in Fn) carries that further: 1e-8
+out = [compare("off", 1e-9), compare("auto", 1e-8)]
+print("generated CRN: ok (10 beats; " + "; ".join(out) + ")")
 shutil.rmtree(W)

@@ -43,52 +43,55 @@ def cnum(v):
 _PREC = {"||": 1, "&&": 2, "cmp": 3, "+": 4, "-": 4, "*": 5, "/": 5, "neg": 6, "atom": 7}
 
 
-def cexpr(node, names, guards=None):
+def cexpr(node, names, guards=None, sel=False):
     """C text of an expression node with the brackets C needs; names maps a model name to its C spelling;
-    guards maps id() of a quotient node with a removable singular point to its singular.Point."""
-    return _cx(node, names, guards or {})[0]
+    guards maps id() of a quotient node with a removable singular point to its singular.Point; sel: write
+    each if() and guard as cdm_sel(c, a, b), which evaluates both branches (so a vector loop has no
+    branch), instead of c ? a : b."""
+    return _cx(node, names, guards or {}, sel)[0]
 
 
-def _cx(node, names, guards):
+def _cx(node, names, guards, sel):
     """(text, precedence) of a node."""
     k = node.kind
     if k == "bin" and node.value == "/" and id(node) in guards:
         p = guards[id(node)]
         del guards[id(node)]            # print the quotient itself below, once
-        direct = _cx(node, names, guards)[0]
+        direct = _cx(node, names, guards, sel)[0]
         guards[id(node)] = p
         V = names[p.vname]
         d = f"{V} + {cnum(-p.v0)}" if p.v0 < 0 else f"{V} - {cnum(p.v0)}"
         c0, c1, c2 = (cnum(c) if c >= 0 else f"({cnum(c)})" for c in p.coeffs)
-        return (f"(fabs({d}) < {cnum(p.window)} ? {c0} + ({d}) * ({c1} + ({d}) * {c2}) : {direct})",
-                _PREC["atom"])
+        near, poly = f"fabs({d}) < {cnum(p.window)}", f"{c0} + ({d}) * ({c1} + ({d}) * {c2})"
+        return (f"cdm_sel({near}, {poly}, {direct})" if sel else f"({near} ? {poly} : {direct})"), _PREC["atom"]
     if k == "num":
         t = cnum(node.value)
         return (t, _PREC["neg"]) if t.startswith("-") else (t, _PREC["atom"])
     if k == "name":
         return names[node.value], _PREC["atom"]
     if k == "neg":
-        t, p = _cx(node.args[0], names, guards)
+        t, p = _cx(node.args[0], names, guards, sel)
         return "-" + (t if p > _PREC["neg"] else f"({t})"), _PREC["neg"]
     if k == "bin" and node.value == "^":
-        return f"pow({_cx(node.args[0], names, guards)[0]}, {_cx(node.args[1], names, guards)[0]})", _PREC["atom"]
+        b, e = (_cx(a, names, guards, sel)[0] for a in node.args)
+        return f"pow({b}, {e})", _PREC["atom"]
     if k in ("bin", "cmp", "and", "or"):
         op = {"and": "&&", "or": "||"}.get(k, node.value)
         me = _PREC["cmp"] if k == "cmp" else _PREC[op]
-        (lt, lp), (rt, rp) = _cx(node.args[0], names, guards), _cx(node.args[1], names, guards)
+        (lt, lp), (rt, rp) = _cx(node.args[0], names, guards, sel), _cx(node.args[1], names, guards, sel)
         lt = lt if lp >= me and not (k == "cmp" and lp == me) else f"({lt})"
         # a right operand of equal precedence keeps its brackets for - and / (and always for comparisons)
         rt = rt if rp > me or (rp == me and op in ("+", "*", "&&", "||")) else f"({rt})"
         return f"{lt} {op} {rt}", me
     if k == "call":
         f = node.value
-        a = [_cx(x, names, guards)[0] for x in node.args]
+        a = [_cx(x, names, guards, sel)[0] for x in node.args]
         if f == "if":
-            return f"({a[0]} ? {a[1]} : {a[2]})", _PREC["atom"]
+            return (f"cdm_sel({a[0]}, {a[1]}, {a[2]})" if sel else f"({a[0]} ? {a[1]} : {a[2]})"), _PREC["atom"]
         f = {"abs": "fabs", "min": "fmin", "max": "fmax"}.get(f, f)
         return f"{f}({', '.join(a)})", _PREC["atom"]
     if k == "not":
-        t, p = _cx(node.args[0], names, guards)
+        t, p = _cx(node.args[0], names, guards, sel)
         return "!" + (t if p >= _PREC["neg"] else f"({t})"), _PREC["neg"]
     raise ValueError(k)
 
@@ -164,11 +167,38 @@ def generate(m, name=None, source_path=None):
     w("#include <stdlib.h>")
     w("#include <string.h>")
     w("")
+    w("/* c ? a : b with both a and b evaluated: a branch-free select the vector loop can take. */")
+    w("static inline double cdm_sel(int c, double a, double b) { return c ? a : b; }")
+    w("")
+    w("/* The vector kernel: clones for AVX-512, AVX2 and the baseline where GCC and glibc's libmvec give them")
+    w(" * (x86-64 Linux); the simd attribute tells GCC that libmvec has vector versions of these functions. */")
+    w("#if defined(__x86_64__) && defined(__linux__) && defined(__GNUC__) && !defined(__clang__) && \\")
+    w("    !defined(CDM_NO_MVEC)")
+    w("#define CDM_MVEC __attribute__((simd(\"notinbranch\")))")
+    w("#define CDM_CLONES __attribute__((target_clones(\"arch=skylake-avx512\", \"arch=haswell\", \"default\")))")
+    w("extern double exp(double) CDM_MVEC;")
+    w("extern double log(double) CDM_MVEC;")
+    w("extern double pow(double, double) CDM_MVEC;")
+    w("extern double expm1(double) CDM_MVEC;")
+    w("extern double log1p(double) CDM_MVEC;")
+    w("#else")
+    w("#define CDM_CLONES")
+    w("#endif")
+    w("/* With -fopenmp-simd -DCDM_OPENMP_SIMD (cardem_generated_module in modules/ionic/CMakeLists.txt, with")
+    w(" * -fno-math-errno -fno-trapping-math, which change no value) the lanes loop is vectorised; without, it is")
+    w(" * a plain loop and the module gives the same results more slowly. */")
+    w("#ifdef CDM_OPENMP_SIMD")
+    w("#define CDM_SIMD_LOOP _Pragma(\"omp simd\")")
+    w("#else")
+    w("#define CDM_SIMD_LOOP")
+    w("#endif")
+    w("")
     # parameters
     w("enum {")
     for p in params:
         w(f"    P_{p},")
     w("    P_SCHEME,")
+    w("    P_SIMD,")
     w("    P_COUNT")
     w("};")
     w("")
@@ -182,6 +212,9 @@ def generate(m, name=None, source_path=None):
     w("    [P_SCHEME] = {\"scheme\", CARDEM_PARAM_CHOICE, 0, \"1\", 0, 1,")
     w("                  \"rl: Rush-Larsen for the states linear in themselves, forward Euler for the rest; "
       "fe: forward Euler for all\", \"rl|fe\"},")
+    w("    [P_SIMD] = {\"simd\", CARDEM_PARAM_CHOICE, 1, \"1\", 0, 1,")
+    w("                \"off: one cell at a time; auto: the vector kernel, 8 cells at a time on the widest vectors the "
+      "CPU has (libmvec; within rounding of off, and the same bits whatever the thread count)\", \"off|auto\"},")
     w("};")
     w("")
     # fields
@@ -228,6 +261,7 @@ def generate(m, name=None, source_path=None):
     for n in fixed:
         w(f"    double {names[n]}; /* {n} [{_unit_text(m, n)}], fixed by the parameters */")
     w("    int scheme; /* 0 rl, 1 fe */")
+    w("    int simd;   /* 1: the vector kernel (model_lanes) */")
     w("    double dt_ms;")
     for n in m.inputs:
         w(f"    const double *in_{n};")
@@ -265,6 +299,7 @@ def generate(m, name=None, source_path=None):
     w("    in->dt_ms = ctx->dt_ms;")
     w("    memcpy(in->p, ctx->params, sizeof in->p);")
     w("    in->scheme = (int)ctx->params[P_SCHEME];")
+    w("    in->simd = (int)ctx->params[P_SIMD] == 1;")
     w("    if (in->n)")
     w("        memcpy(in->cells, ctx->cells, in->n * sizeof *in->cells);")
     if fixed:
@@ -323,44 +358,105 @@ def generate(m, name=None, source_path=None):
     w("    return CARDEM_OK;")
     w("}")
     w("")
-    # step
-    w("static void model_range(void *arg, size_t begin, size_t end)")
-    w("{")
-    w("    model_inst *in = arg;")
-    w("    const double dt = in->dt_ms;")
-    if any(sch[x].kind == "rl" for x in states):
-        w("    const int fe = in->scheme == 1;")
+    # step: the equations and the update of one cell, written once for the scalar loop and once for the
+    # lanes of the vector kernel
     need = _closure(m, [m.dots[x].expr for x in states], percell)
     rl_syms = [e for x in states if sch[x].kind == "rl" for e in (sch[x].a, sch[x].b)]
     extra = {str(v) for e in rl_syms for v in e.free_symbols if str(v) in percell}
     need = _closure(m, [m.eqs[n].expr for n in extra], percell, start=set(need) | extra)
     used = _reads([m.eqs[n].expr for n in need] + [m.dots[x].expr for x in states], rl_syms) | set(states)
+    has_rl = any(sch[x].kind == "rl" for x in states)
+    inputs = [n for n in m.inputs if n in used]
+
+    def body(ind, state_in, state_out, input_in, sel):
+        for x in states:
+            w(f"{ind}const double {names[x]} = {state_in(x)};")
+        for n in inputs:
+            w(f"{ind}const double {names[n]} = {input_in(n)};")
+        for n in need:
+            w(f"{ind}const double {names[n]} = {cexpr(m.eqs[n].expr, names, guards, sel)};")
+        for x in states:
+            rate = cexpr(m.dots[x].expr, names, guards, sel)
+            if sch[x].kind == "rl":
+                xinf, tau = c_of_sympy(-sch[x].a / sch[x].b, names), c_of_sympy(-1 / sch[x].b, names)
+                w(f"{ind}/* {x}: Rush-Larsen, {x}_inf + ({x} - {x}_inf) exp(-dt / tau); scheme fe: forward Euler */")
+                w(f"{ind}const double {x}_inf_ = {xinf};")
+                w(f"{ind}const double {x}_tau_ = {tau};")
+                rl = f"{x}_inf_ + ({names[x]} - {x}_inf_) * exp(-dt / {x}_tau_)"
+                fe = f"{names[x]} + dt * ({rate})"
+                if sel:
+                    w(f"{ind}{state_out(x)} = cdm_sel(fe, {fe}, {rl});")
+                else:
+                    w(f"{ind}{state_out(x)} = fe ? {fe} : {rl};")
+            else:
+                w(f"{ind}{state_out(x)} = {names[x]} + dt * ({rate}); /* forward Euler */")
+
+    w("/* One step of LANES cells held in y (states) and x (inputs), lane by lane: every cell goes through these")
+    w(" * lanes (padded at the end of a range), so that its result does not depend on how the cells are split")
+    w(" * among threads. Compiled for AVX-512, AVX2 and the baseline (target_clones), with glibc's vector math")
+    w(" * (libmvec, within 4 ulp of the scalar functions). */")
+    w("#define LANES 8")
+    w("#define N_IN " + str(max(1, len(inputs))))
+    w("CDM_CLONES")
+    w("static void model_lanes(const model_inst *in, double y[N_STATES][LANES], const double x[N_IN][LANES])")
+    w("{")
+    w("    const double dt = in->dt_ms;")
+    if has_rl:
+        w("    const int fe = in->scheme == 1;")
+    w("    (void)x;")
     _locals_params(m, w, names, "in->p", used)
     _locals_fixed(w, names, fixed, used)
+    w("    CDM_SIMD_LOOP")
+    w("    for (int l = 0; l < LANES; l++) {")
+    body("        ", lambda x: f"y[S_{x}][l]", lambda x: f"y[S_{x}][l]",
+         lambda n: f"x[{inputs.index(n)}][l]", True)
+    w("    }")
+    w("}")
+    w("")
+    w("static void model_range_simd(model_inst *in, size_t begin, size_t end)")
+    w("{")
+    w("    double y[N_STATES][LANES], x[N_IN][LANES];")
+    w("    memset(x, 0, sizeof x);")
+    w("    for (size_t i0 = begin; i0 < end; i0 += LANES) {")
+    w("        const size_t n = end - i0 < LANES ? end - i0 : LANES;")
+    w("        for (int l = 0; l < LANES; l++) {")
+    w("            const size_t i = i0 + ((size_t)l < n ? (size_t)l : 0); /* padding: a copy of the first cell */")
+    if inputs:
+        w("            const size_t c = in->cells[i];")
+    w("            for (int s = 0; s < N_STATES; s++)")
+    w("                y[s][l] = in->y[s][i];")
+    for k, n in enumerate(inputs):
+        src = f"in->in_{n} ? in->in_{n}[c] : 0.0" if m.inputs[n].optional else f"in->in_{n}[c]"
+        w(f"            x[{k}][l] = {src};")
+    w("        }")
+    w("        model_lanes(in, y, x);")
+    w("        for (size_t l = 0; l < n; l++)")
+    w("            for (int s = 0; s < N_STATES; s++)")
+    w("                in->y[s][i0 + l] = y[s][l];")
+    w("    }")
+    w("}")
+    w("")
+    w("static void model_range(void *arg, size_t begin, size_t end)")
+    w("{")
+    w("    model_inst *in = arg;")
+    w("    if (in->simd) {")
+    w("        model_range_simd(in, begin, end);")
+    w("    } else {")
+    w("        const double dt = in->dt_ms;")
+    if has_rl:
+        w("        const int fe = in->scheme == 1;")
+    _locals_params(m, w, names, "in->p", used, indent="        ")
+    _locals_fixed(w, names, fixed, used, indent="        ")
     for x in states:
-        w(f"    double *const y_{x} = in->y[S_{x}];")
-    w("    for (size_t i = begin; i < end; i++) {")
-    if any(n in used for n in m.inputs):
-        w("        const size_t c = in->cells[i];")
-    _locals_states(m, w, names, states, None, "i", used, indent="        ")
-    _locals_inputs(m, w, names, "c", used, indent="        ")
-    for n in need:
-        w(f"        const double {names[n]} = {cexpr(m.eqs[n].expr, names, guards)};")
-    for x in states:
-        rate = cexpr(m.dots[x].expr, names, guards)
-        if sch[x].kind == "rl":
-            a, b = sch[x].a, sch[x].b
-            xinf = c_of_sympy(-a / b, names)
-            tau = c_of_sympy(-1 / b, names)
-            w("        if (fe) {")
-            w(f"            y_{x}[i] = {names[x]} + dt * ({rate});")
-            w(f"        }} else {{ /* Rush-Larsen: {x}_inf + ({x} - {x}_inf) exp(-dt / tau_{x}) */")
-            w(f"            const double {x}_inf_ = {xinf};")
-            w(f"            const double {x}_tau_ = {tau};")
-            w(f"            y_{x}[i] = {x}_inf_ + ({names[x]} - {x}_inf_) * exp(-dt / {x}_tau_);")
-            w("        }")
-        else:
-            w(f"        y_{x}[i] = {names[x]} + dt * ({rate}); /* forward Euler */")
+        w(f"        double *const y_{x} = in->y[S_{x}];")
+    w("        for (size_t i = begin; i < end; i++) {")
+    if inputs:
+        w("            const size_t c = in->cells[i];")
+
+    def scalar_input(n):
+        return f"in->in_{n} ? in->in_{n}[c] : 0.0" if m.inputs[n].optional else f"in->in_{n}[c]"
+    body("            ", lambda x: f"y_{x}[i]", lambda x: f"y_{x}[i]", scalar_input, False)
+    w("        }")
     w("    }")
     w("    for (size_t i = begin; i < end; i++)")
     w("        model_outputs(in, i);")
