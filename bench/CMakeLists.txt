@@ -50,7 +50,7 @@ if(BUILD_TESTING)
   cardem_bench_quick_test(crn_bench_quick courtemanche1998-rush_larsen-direct_bench.md
     --expect "^\\| 2 \\| [0-9]+ \\| [0-9.e+]+ \\|" -- ${_b}/run_crn_bench.sh --quick --no-build)
   cardem_bench_quick_test(modelgen_bench_quick modelgen_bench.md
-    --expect "^\\| 2 \\| [0-9.e+]+ \\| [0-9.e+]+ \\| [0-9.]+ \\|" -- ${_b}/run_modelgen_bench.sh --quick)
+    --expect "^\\| 2 \\| [0-9.e+]+ \\| [0-9.e+]+ \\| [0-9.]+ \\| [0-9.e+]+ \\|" -- ${_b}/run_modelgen_bench.sh --quick)
   cardem_bench_quick_test(em_bench_quick em_bench.md
     --expect "^\\| rice2008 \\| em_drv_rice - em_drv \\| -?[0-9.]+ \\|" -- ${_b}/run_em_bench.sh --quick --no-build)
   cardem_bench_quick_test(rice_simd_bench_quick rice_simd_bench.md

@@ -8,10 +8,10 @@ The runs alternate (hand, generated, hand, ...) so that a shared machine
 slows both alike; the best of R repeats counts. Reports cell-steps/s (the
 run's own timer), ns per cell-step per thread, the ratio generated / hand,
 and the error of the generated module against the hand-written one in the
-same run (largest relative state difference at the end, and of V over the
-run at a probe cell). Also the hand-written module's own fast path (rl2,
-rates table, simd auto) as the bound a generated scalar step is measured
-against.
+same run (largest relative state difference over the run at a probe cell,
+and of V). Generated: its scalar step (simd off) and its vector kernel.
+Also the hand-written module's own fast path (rl2, rates table, simd
+auto), the bound the generated module is measured against.
 
     bench/modelgen_bench.py [--cells N] [--ms T] [--repeats R] [--quick] [--cardem PATH] [--out REPORT.md]
 
@@ -34,6 +34,7 @@ RATE = re.compile(r"steps of (\d+) cells in ([0-9.]+) s \(([0-9.e+]+) cell-steps
 HAND = "courtemanche1998, scheme: rush_larsen, rates: direct, simd: off, ca_step: free, troponin: ionic"
 FAST = "courtemanche1998, scheme: rl2, rates: table, simd: auto, troponin: ionic"
 GEN = "courtemanche1998_cdm"
+GEN_SCALAR = "courtemanche1998_cdm, simd: off"
 
 
 def pipeline(d, name, module, cells, ms):
@@ -82,12 +83,13 @@ def main():
     if a.quick:
         a.cells, a.ms, a.repeats = 2000, 2.0, 1
     d = tempfile.mkdtemp(prefix="cardem_modelgen_bench_")
-    pipes = {k: pipeline(d, k, mod, a.cells, a.ms) for k, mod in (("hand", HAND), ("gen", GEN), ("fast", FAST))}
+    pipes = {k: pipeline(d, k, mod, a.cells, a.ms)
+             for k, mod in (("hand", HAND), ("gen_scalar", GEN_SCALAR), ("gen", GEN), ("fast", FAST))}
     rows = []
     for threads in (1, 2):
         best = {k: 0.0 for k in pipes}
         for _ in range(a.repeats):
-            for k in ("hand", "gen", "fast"):
+            for k in pipes:
                 best[k] = max(best[k], run(a.cardem, pipes[k], threads))
         rows.append((threads, best))
     vh, sh = states(os.path.join(d, "hand.h5"))
@@ -98,12 +100,14 @@ def main():
     lines = ["# Generated against hand-written ionic module (bench/modelgen_bench.py)", "",
              f"{a.cells} independent cells, {a.ms:g} ms at dt 0.02 ms (one 2 nA, 2 ms stimulus at 1 ms), "
              f"best of {a.repeats}; hand: `{HAND}`; generated: `{GEN}`; fast: `{FAST}`.", "",
-             "| threads | hand (cell-steps/s) | generated (cell-steps/s) | generated / hand | ns per cell-step "
-             "(generated, per thread) | hand-written fast path (cell-steps/s) | generated / fast |",
-             "|---:|---:|---:|---:|---:|---:|---:|"]
+             "| threads | hand, scalar (cell-steps/s) | generated, scalar | generated / hand, scalar | "
+             "generated, vector | generated vector / hand scalar | ns per cell-step (generated vector, per thread) "
+             "| hand-written fast path (rl2, table, vector) | generated vector / fast |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for threads, b in rows:
-        lines.append(f"| {threads} | {b['hand']:.3e} | {b['gen']:.3e} | {b['gen'] / b['hand']:.3f} | "
-                     f"{1e9 * threads / b['gen']:.1f} | {b['fast']:.3e} | {b['gen'] / b['fast']:.3f} |")
+        lines.append(f"| {threads} | {b['hand']:.3e} | {b['gen_scalar']:.3e} | {b['gen_scalar'] / b['hand']:.3f} | "
+                     f"{b['gen']:.3e} | {b['gen'] / b['hand']:.3f} | {1e9 * threads / b['gen']:.1f} | "
+                     f"{b['fast']:.3e} | {b['gen'] / b['fast']:.3f} |")
     lines += ["", f"Error of the generated module against the hand-written one in the same run: largest relative "
               f"state difference over the run at cell {a.cells // 2}: {err:.2e}; largest |dV|: {errv:.2e} mV.", ""]
     text = "\n".join(lines)
