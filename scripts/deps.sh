@@ -8,11 +8,12 @@
 # libopenblas0-pthread: Debian's alternatives then give CHOLMOD (the implicit
 # mechanics' factor) OpenBLAS instead of the reference BLAS, 3x faster at
 # full size (docs/performance.md, "Implicit mechanics").
-# python3-sympy: cardem-modelgen's symbolic analysis of a model (python/cardem/modelgen, docs/model-format.md).
+# python3-sympy, python3-lxml: cardem-modelgen's symbolic analysis of a model and its CellML import
+# (python/cardem/modelgen, docs/model-format.md).
 set -euo pipefail
 pkgs=(gcc make cmake pkg-config libyaml-dev libgsl-dev libhdf5-dev check
       python3 python3-numpy python3-h5py python3-matplotlib python3-scipy python3-yaml git libsuitesparse-dev
-      libopenblas0-pthread python3-sympy)
+      libopenblas0-pthread python3-sympy python3-lxml)
 [ "${1:-}" = "--test" ] && pkgs+=(paraview python3-paraview lammps)
 missing=()
 for p in "${pkgs[@]}"; do

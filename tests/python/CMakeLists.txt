@@ -38,3 +38,9 @@ set_tests_properties(python_guide_example PROPERTIES TIMEOUT 120 LABELS "python"
 # model error as one line with FILE:LINE
 add_test(NAME python_modelgen_check COMMAND ${CARDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_modelgen_check.py)
 set_tests_properties(python_modelgen_check PROPERTIES TIMEOUT 60 LABELS "python" ENVIRONMENT "${CARDEM_TEST_ENV}")
+# cardem-modelgen import-cellml on a CellML model written for the tests (tests/python/data/two_gate.cellml): unit
+# conversion across a connection, time in s, the stimulus replaced; its generated module against scipy's solve_ivp;
+# bad CellML as one line each
+add_test(NAME python_modelgen_cellml COMMAND ${CARDEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_modelgen_cellml.py
+         $<TARGET_FILE:cardem> ${PROJECT_SOURCE_DIR}/include)
+set_tests_properties(python_modelgen_cellml PROPERTIES TIMEOUT 120 LABELS "python" ENVIRONMENT "${CARDEM_TEST_ENV}")

@@ -2,6 +2,7 @@
 
     python3 -m cardem.modelgen check MODEL.cdm [--json]                 # parse, check units and structure, report
     python3 -m cardem.modelgen generate MODEL.cdm -o MODULE.c [--name N] # the ionic module's C source
+    python3 -m cardem.modelgen import-cellml MODEL.cellml -o MODEL.cdm     # CellML 1.0/1.1 into the format
 
 check prints what the generator will make of the model: its states with their
 initial values and schemes (Rush-Larsen for each state whose rate is linear
@@ -72,7 +73,42 @@ def main(argv):
     g.add_argument("-o", "--output", required=True, help="the C file to write")
     g.add_argument("--name", help="the module's name (default: the model's)")
     g.add_argument("--source-path", help="the model's path as the generated header names it (default: as given)")
+    i = sub.add_parser("import-cellml", help="translate a CellML 1.0/1.1 model into the format, then check it")
+    i.add_argument("cellml", help="the CellML file")
+    i.add_argument("-o", "--output", required=True, help="the .cdm file to write")
+    i.add_argument("--name", help="the model's name (default: the CellML model's)")
+    i.add_argument("--membrane", help="COMPONENT.VARIABLE of the membrane potential (default: oxmeta annotation)")
+    i.add_argument("--stimulus", help="COMPONENT.VARIABLE of the stimulus current (default: oxmeta annotation)")
+    i.add_argument("--specific-capacitance", help="COMPONENT.VARIABLE of the capacitance per area, for a "
+                   "stimulus per area (default: oxmeta membrane_capacitance)")
+    i.add_argument("--capacitance-pF", type=float, help="the cell's capacitance Cm_pF (default 100 pF)")
+    i.add_argument("--unit", action="append", default=[], metavar="COMPONENT.VARIABLE=UNIT",
+                   help="take this variable's unit as UNIT (the format's unit text): for a file whose units are "
+                        "wrong (repeatable; each is reported)")
     a = ap.parse_args(argv)
+    if a.cmd == "import-cellml":
+        from . import cellml
+        text, notes = cellml.to_cdm(a.cellml, a.membrane, a.stimulus, a.specific_capacitance, a.capacitance_pF,
+                                    a.name, a.unit)
+        tmp = a.output + ".tmp"
+        with open(tmp, "w") as fh:
+            fh.write(text)
+        try:
+            m = model.load(a.output, text)
+            lines, _ = report(m)
+            sign = cellml.stimulus_sign(m)
+        except model.ModelError as e:
+            raise model.ModelError(f"{e} (the translation of {a.cellml}, kept in {tmp})") from None
+        if not sign > 0:
+            raise model.ModelError(f"{a.cellml}: a depolarising I_stim lowers dV/dt ({sign:.3g} mV/ms per pA) in "
+                                   f"the translation: the model's stimulus does not enter as an ionic current "
+                                   f"does (kept in {tmp})")
+        os.replace(tmp, a.output)
+        print(f"{a.output}: from {a.cellml}")
+        for n in notes:
+            print(f"  {n}")
+        print("\n".join(lines))
+        return 0
     m = model.load(a.model)
     if a.cmd == "generate":
         text, rep = codegen.generate(m, a.name, a.source_path)

@@ -24,7 +24,7 @@ C_RESERVED = set("""auto break case char const continue default do double else e
 long register restrict return short signed sizeof static struct switch typedef union unsigned void volatile while
 _Bool _Complex _Imaginary NULL exp expm1 log log10 log1p sqrt fabs floor sin cos tanh pow fmin fmax y0 y1 yn j0 j1
 jn gamma lgamma tgamma erf erfc exp2 log2 cbrt hypot round trunc ceil fmod remainder nan signbit isnan isinf
-isfinite M_PI in out p k n i c t dt host hctx cells""".split())
+isfinite M_PI in out p k n i c t dt host hctx cells x y l fe s i0 begin end arg inst ctx ok""".split())
 
 
 def cname(name):

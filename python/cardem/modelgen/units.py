@@ -9,7 +9,10 @@ an error), and neither are mM and uM; nS*mV and pA are.
 
 Prefixes: f p n u (also µ) m c k (no mega: "M" is the molar, mol/L).
 """
+import re
 from fractions import Fraction
+
+_NUM = re.compile(r"(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 
 BASE = ("m", "kg", "s", "A", "K", "mol")
 
@@ -108,8 +111,10 @@ def _atom(tok):
 
 
 def parse_unit(text):
-    """'nS/pF' -> Unit. Grammar: factors joined by '*', '.', ' ' or '/', each NAME[^INT] or 1; a '/'
-    divides by the one factor after it ('J/mol/K' is J mol^-1 K^-1). Raises UnitError."""
+    """'nS/pF' -> Unit. Grammar: factors joined by '*', '.', ' ' or '/', each NAME[^EXP] (EXP an integer or
+    a decimal, mM^1.5) or a number (1, or
+    a factor such as the 60 of '60 s'); a '/' divides by the one factor after it ('J/mol/K' is
+    J mol^-1 K^-1). Raises UnitError."""
     s = text.strip()
     if not s:
         raise UnitError("empty unit (use [1] for a dimensionless quantity)")
@@ -131,10 +136,12 @@ def parse_unit(text):
         while j < len(s) and (s[j].isalpha() or s[j] == "\u00b5"):
             j += 1
         if j == i:
-            if s[i] == "1" and (i + 1 == len(s) or not s[i + 1].isdigit()):
-                a, j = ONE, i + 1
-            else:
+            mnum = _NUM.match(s, i)
+            if not mnum:
                 raise UnitError(f"unit '{text}': unexpected '{s[i]}'")
+            a, j = Unit(float(mnum.group())), mnum.end()     # a factor: '1', '1000 mV', '1e-3 m^3'
+            if a.scale == 0.0:
+                raise UnitError(f"unit '{text}': a factor of 0")
         else:
             a = _atom(s[i:j])
         if j < len(s) and s[j] == "^":
@@ -142,11 +149,11 @@ def parse_unit(text):
             if k < len(s) and s[k] in "+-":
                 k += 1
             m = k
-            while m < len(s) and s[m].isdigit():
+            while m < len(s) and (s[m].isdigit() or s[m] == "."):
                 m += 1
-            if m == k:
-                raise UnitError(f"unit '{text}': '^' needs an integer exponent")
-            a = a ** int(s[j + 1:m])
+            if m == k or s[k:m].count(".") > 1 or s[m - 1] == ".":
+                raise UnitError(f"unit '{text}': '^' needs a number as its exponent (2, -1, 1.5)")
+            a = a ** Fraction(s[j + 1:m])
             j = m
         u = u / a if op == "/" else u * a
         op, i = None, j
