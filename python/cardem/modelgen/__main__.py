@@ -85,11 +85,14 @@ def main(argv):
     i.add_argument("--unit", action="append", default=[], metavar="COMPONENT.VARIABLE=UNIT",
                    help="take this variable's unit as UNIT (the format's unit text): for a file whose units are "
                         "wrong (repeatable; each is reported)")
+    i.add_argument("--free-numbers", action="store_true",
+                   help="ignore the units of the file's numbers (each number free): for files whose numbers' "
+                        "units are wrong; the variables' units are still checked")
     a = ap.parse_args(argv)
     if a.cmd == "import-cellml":
         from . import cellml
         text, notes = cellml.to_cdm(a.cellml, a.membrane, a.stimulus, a.specific_capacitance, a.capacitance_pF,
-                                    a.name, a.unit)
+                                    a.name, a.unit, a.free_numbers)
         tmp = a.output + ".tmp"
         with open(tmp, "w") as fh:
             fh.write(text)

@@ -64,8 +64,9 @@ def _kids(el, name=None):
 
 class Importer:
     def __init__(self, path, membrane=None, stimulus=None, specific_capacitance=None, capacitance_pF=None,
-                 unit_fixes=()):
+                 unit_fixes=(), free_numbers=False):
         self.path = path
+        self.free_numbers = free_numbers
         self.unit_fixes, self.fixed_notes = {}, []
         for fx in unit_fixes:
             var, _, unit = fx.partition("=")
@@ -329,7 +330,7 @@ class Importer:
             raise self.err(el, f"<cn>{t}</cn> is not a number") from None
         u = el.get("{%s}units" % self.ns) or el.get("{%s}units" % NS["c10"])
         s = repr(v)
-        if u and u != "dimensionless":
+        if u and u != "dimensionless" and not self.free_numbers:
             s += f" [{self.unit_text(u, el)}]"
         return f"({s})" if v < 0 else s
 
@@ -375,17 +376,20 @@ def _prefix_exp(pre, el, imp):
 
 
 def to_cdm(path, membrane=None, stimulus=None, specific_capacitance=None, capacitance_pF=None, name=None,
-           unit_fixes=()):
+           unit_fixes=(), free_numbers=False):
     """The model format's text of the CellML model at path (str), and notes (list of str). unit_fixes:
-    'COMPONENT.VARIABLE=UNIT' corrections of units the file gets wrong (each reported)."""
-    im = Importer(path, membrane, stimulus, specific_capacitance, capacitance_pF, unit_fixes)
+    'COMPONENT.VARIABLE=UNIT' corrections of units the file gets wrong (each reported); free_numbers: the
+    units of the <cn> numbers ignored (for files whose numbers' units are wrong)."""
+    im = Importer(path, membrane, stimulus, specific_capacitance, capacitance_pF, unit_fixes, free_numbers)
     im.units()
     im.variables()
     im.equations()
     im.names()
     im.ox = im.oxmeta()
     im.conversions = set()
-    notes = list(im.fixed_notes)
+    notes = list(im.fixed_notes) + (["--free-numbers: the units of the file's numbers are ignored (each number "
+                                     "is free); the variables' units are checked where they meet"]
+                                    if free_numbers else [])
     vm = im.pick(membrane, "membrane_voltage", "membrane potential", "--membrane")
     st = im.pick(stimulus, "membrane_stimulus_current", "stimulus current", "--stimulus")
     vm_name, vm_root = im.ref(vm[0], vm[1], im.root)
