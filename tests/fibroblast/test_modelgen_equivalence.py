@@ -8,6 +8,9 @@ at every step: bit for bit with simd off (the generated expressions are the
 hand-written arithmetic), within 1e-9 with the vector kernel (simd auto, the
 default; glibc's libmvec is within 4 ulp of libm); and with scheme fe the
 gates must move (the generated module's forward Euler against its own rl).
+A step of 2 ms is refused (exit 2, one line, no output) by the generated
+forward-Euler bound of V, which must lie below the hand-written module's
+1 / (sum of its conductances), 1.32 ms.
 
 usage: test_modelgen_equivalence.py CARDEM"""
 import os
@@ -82,6 +85,17 @@ worst = worst_difference(rl)
 fe = run(", scheme: fe", "fe")
 d = np.max(np.abs(fe["gen_pulsed"]["r"] - rl["gen_pulsed"]["r"]))
 assert 1e-9 < d < 1e-3, f"scheme fe against rl: r differs by {d:.3g}"
+# the generated forward-Euler bound of V refuses a step that would blow up: exit 2, one line, no output
+path = os.path.join(W, "big_dt.yaml")
+with open(path, "w") as fh:
+    fh.write("description: too large a step\ntissue: {layout: cells, count: 1}\ntime: {duration_ms: 10, dt_ms: 2}\n"
+             "stages:\n  ionic: {module: fibroblast_maccannell2007_cdm}\n"
+             f"output: {{file: {W}/big_dt.h5}}\n")
+p = subprocess.run([cardem, "run", path, "--quiet"], capture_output=True, text=True)
+assert p.returncode == 2 and "exceeds" in p.stderr and "forward-Euler bound of V" in p.stderr, p.stderr
+assert len(p.stderr.strip().splitlines()) == 1 and not os.path.exists(os.path.join(W, "big_dt.h5")), p.stderr
+bound = float(p.stderr.split("exceeds ")[1].split(" ms")[0])
+assert 0.5 < bound < 1.32, bound     # below the hand-written module's 1 / (sum of its conductances), 1.32 ms
 print(f"generated fibroblast: ok (simd off: bit for bit; simd auto: largest relative difference to the hand-written "
-      f"module {worst:.2e}; fe vs rl on r {d:.2e})")
+      f"module {worst:.2e}; fe vs rl on r {d:.2e}; forward-Euler bound of V {bound:g} ms)")
 shutil.rmtree(W)

@@ -263,6 +263,7 @@ def generate(m, name=None, source_path=None):
     w("    int scheme; /* 0 rl, 1 fe */")
     w("    int simd;   /* 1: the vector kernel (model_lanes) */")
     w("    double dt_ms;")
+    w("    double dt_max_ms; /* the forward-Euler bound of V (INFINITY when V is not stepped by it) */")
     for n in m.inputs:
         w(f"    const double *in_{n};")
     for n, _, _, _ in outs:
@@ -280,6 +281,51 @@ def generate(m, name=None, source_path=None):
     w("    free(in);")
     w("}")
     w("")
+    vn = m.membrane.name if m.membrane else None
+    if vn:
+        need_v = _closure(m, [m.dots[vn].expr], percell)
+        used_v = _reads([m.eqs[n].expr for n in need_v] + [m.dots[vn].expr])
+        w("/* dV/dt of one cell with states y and every input 0: for the forward-Euler bound of V (model_dt_max). */")
+        w("static double model_dVdt(const model_inst *in, const double y[N_STATES])")
+        w("{")
+        w("    (void)in;")
+        _locals_params(m, w, names, "in->p", used_v)
+        _locals_fixed(w, names, fixed, used_v)
+        _locals_states(m, w, names, states, None, "", used_v, indent="    ", src=lambda x: f"y[S_{x}]")
+        for n in m.inputs:
+            if n in used_v:
+                w(f"    const double {names[n]} = 0.0;")
+        for n in need_v:
+            w(f"    const double {names[n]} = {cexpr(m.eqs[n].expr, names, guards)};")
+        w(f"    return {cexpr(m.dots[vn].expr, names, guards)};")
+        w("}")
+        w("")
+        w("/* The forward-Euler bound of V (ms): 1 / the largest -d(dV/dt)/dV over -120..60 mV (every 0.5 mV, central")
+        w(" * differences of 1e-4 mV) with every state of range [0, 1] (the gates) at 1, i.e. all channels open, and")
+        w(" * the other states at their initial values; the largest slope of a conductance model is its total")
+        w(" * conductance with every gate open. INFINITY where no slope is positive. *at_mV: where it is largest. */")
+        w("static double model_dt_max(const model_inst *in, double *at_mV)")
+        w("{")
+        w("    double y[N_STATES];")
+        w("    for (int s = 0; s < N_STATES; s++)")
+        w("        y[s] = state_bounded[s] && state_min[s] == 0.0 && state_max[s] == 1.0 ? 1.0 : state_init[s];")
+        w("    double worst = 0.0;")
+        w("    *at_mV = NAN;")
+        w("    for (int k = 0; k <= 360; k++) {")
+        w("        const double V = -120.0 + 0.5 * k, h = 1e-4;")
+        w(f"        y[S_{vn}] = V + h;")
+        w("        const double f1 = model_dVdt(in, y);")
+        w(f"        y[S_{vn}] = V - h;")
+        w("        const double f0 = model_dVdt(in, y);")
+        w("        const double slope = -(f1 - f0) / (2.0 * h);")
+        w("        if (slope > worst) {")
+        w("            worst = slope;")
+        w("            *at_mV = V;")
+        w("        }")
+        w("    }")
+        w("    return worst > 0.0 ? 1.0 / worst : INFINITY;")
+        w("}")
+        w("")
     w("static int model_create(const cardem_module_ctx *ctx, void **out)")
     w("{")
     w("    *out = NULL;")
@@ -308,6 +354,21 @@ def generate(m, name=None, source_path=None):
         for n in fixed:
             w(f"        const double {names[n]} = {cexpr(m.eqs[n].expr, names, guards)};")
             w(f"        in->{names[n]} = {names[n]};")
+        w("    }")
+    if vn:
+        w("    in->dt_max_ms = INFINITY;")
+        w(f"    if (in->scheme == 1 || {1 if sch[vn].kind == 'fe' else 0}) {{ /* V by forward Euler */")
+        w("        double at_mV;")
+        w("        in->dt_max_ms = model_dt_max(in, &at_mV);")
+        w("        if (ctx->dt_ms > in->dt_max_ms) {")
+        w("            const double bound = in->dt_max_ms;")
+        w("            model_destroy(in);")
+        w("            return ctx->host->error(ctx->hctx, CARDEM_EUNSTABLE,")
+        w(f"                                    \"dt_ms = %g exceeds %.4g ms, the forward-Euler bound of {vn} \"")
+        w("                                    \"(1 / its largest slope, at %g mV with every gate open); set dt (or \"")
+        w("                                    \"every) \"")
+        w("                                    \"so that dt_ms <= %.4g\", ctx->dt_ms, bound, at_mV, bound);")
+        w("        }")
         w("    }")
     w("    for (int s = 0; s < N_STATES; s++) {")
     w("        in->y[s] = in->store + (size_t)s * n_alloc;")
@@ -468,6 +529,10 @@ def generate(m, name=None, source_path=None):
     w("    (void)t_ms;")
     w("    if (!(dt_ms > 0.0))")
     w("        return in->host->error(in->hctx, CARDEM_EUNSTABLE, \"step dt_ms = %g must be positive\", dt_ms);")
+    if vn:
+        w("    if (dt_ms > in->dt_max_ms)")
+        w("        return in->host->error(in->hctx, CARDEM_EUNSTABLE, \"step dt_ms = %g exceeds the forward-Euler \"")
+        w("                               \"bound %.4g ms\", dt_ms, in->dt_max_ms);")
     w("    in->dt_ms = dt_ms;")
     w("    return in->host->parallel_for(in->hctx, in->n, model_range, in);")
     w("}")
@@ -591,11 +656,11 @@ def _locals_fixed(w, names, fixed, used, indent="    "):
             w(f"{indent}const double {names[n]} = in->{names[n]};")
 
 
-def _locals_states(m, w, names, states, arr, idx, used, indent="    "):
+def _locals_states(m, w, names, states, arr, idx, used, indent="    ", src=None):
     for x in states:
         if x in used:
-            src = f"{arr}[S_{x}][{idx}]" if arr else f"y_{x}[{idx}]"
-            w(f"{indent}const double {names[x]} = {src};")
+            s = src(x) if src else f"{arr}[S_{x}][{idx}]" if arr else f"y_{x}[{idx}]"
+            w(f"{indent}const double {names[x]} = {s};")
 
 
 def _locals_inputs(m, w, names, cell, used, indent="    "):
