@@ -9,6 +9,8 @@ step (V relative to max(|V|, 1 mV)) with the generated module's scalar step
 (simd off), within 1e-8 with its vector kernel (simd auto, libmvec), and the
 biomarkers of each beat (activation time, dV/dt max, peak, APD90 by
 cardem.biomarkers) within 1e-6 in both (round-off of the interpolated crossings).
+And in a tissue by changing one line (stages.ionic.module in gap_junction's
+conformance scene): every cell's activation time within 1e-6 ms.
 
 usage: test_modelgen_crn.py CARDEM"""
 import os
@@ -74,5 +76,23 @@ def compare(simd, tol):
 # the scalar step: 1e-9 (the item of issue 22); the vector kernel's libmvec is within 4 ulp of libm, and the
 # steep SR release switch (v_inf, a sigmoid of width 1.4e-15 in Fn) carries that further: 1e-8
 out = [compare("off", 1e-9), compare("auto", 1e-8)]
-print("generated CRN: ok (10 beats; " + "; ".join(out) + ")")
+
+# in a tissue by changing one line: gap_junction's conformance scene (20 x 24 fibres, D 600 nS, a plane wave)
+# with stages.ionic.module set to the generated module, against the hand-written one on the same scheme
+scene = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                     "pipelines", "modules", "gap_junction.yaml")
+runs = {"hand": ["stages.ionic.scheme=rush_larsen", "stages.ionic.rates=direct", "stages.ionic.ca_step=free",
+                 "stages.ionic.simd=off", "stages.ionic.troponin=ionic"],
+        "gen": ["stages.ionic.module=courtemanche1998_cdm"]}
+act = {}
+for k, sets in runs.items():
+    o = os.path.join(W, f"tissue_{k}.h5")
+    subprocess.run([cardem, "run", scene, "--output", o, "--quiet", *[x for v in sets for x in ("--set", v)]],
+                   check=True)
+    with h5py.File(o, "r") as f:
+        act[k] = f["analysis/activation/t_first_ms"][:]
+assert np.isfinite(act["hand"]).all() and np.isfinite(act["gen"]).all(), "the wave crossed the whole tissue"
+dact = float(np.max(np.abs(act["hand"] - act["gen"])))
+assert dact < 1e-6, f"activation times of the tissue differ by {dact:.3g} ms"
+print("generated CRN: ok (10 beats; " + "; ".join(out) + f"; in the tissue: activation times within {dact:.1e} ms)")
 shutil.rmtree(W)
