@@ -1,6 +1,6 @@
 # cmake --install puts the package where Debian's python3 imports it from the prefix
 # (PREFIX/lib/python3/dist-packages/cardem), a copy rather than the build tree's link, and the installed
-# package finds the installed cardem-psd (PREFIX/bin) by itself.
+# package finds the installed cardem-psd (PREFIX/bin) by itself; PREFIX/bin/cardem-modelgen runs the installed package.
 # cmake -DBUILD=... -DPREFIX=... -DPYTHON=... -P test_install.cmake
 file(REMOVE_RECURSE ${PREFIX})
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD} --prefix ${PREFIX} RESULT_VARIABLE rc OUTPUT_QUIET)
@@ -26,4 +26,10 @@ execute_process(COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${site} PYTHONDONTWRI
 if(rc OR NOT help MATCHES "conduction velocity")
   message(FATAL_ERROR "python3 -m cardem.cv --help from the install: exit ${rc}: ${err}")
 endif()
-message(STATUS "${out}ok: installed under ${site}; python3 -m cardem.cv --help runs from there")
+get_filename_component(src ${CMAKE_CURRENT_LIST_DIR}/../.. ABSOLUTE)
+execute_process(COMMAND ${PREFIX}/bin/cardem-modelgen check ${src}/modules/ionic/cdm/fibroblast_maccannell2007.cdm
+                RESULT_VARIABLE rc OUTPUT_VARIABLE gen ERROR_VARIABLE err)
+if(rc OR NOT gen MATCHES "Rush-Larsen \\(2\\): r, s")
+  message(FATAL_ERROR "${PREFIX}/bin/cardem-modelgen check: exit ${rc}: ${gen}${err}")
+endif()
+message(STATUS "${out}ok: installed under ${site}; python3 -m cardem.cv --help and ${PREFIX}/bin/cardem-modelgen run from there")
