@@ -56,7 +56,10 @@ CASES = ("M", "E", "MR", "ER", "ER_bosch")
 BEGIN, END = "<!-- study:begin -->", "<!-- study:end -->"
 SNAPSHOT_MS = 2.0       # one snapshot interval for every case, so their tip statistics compare
 CHECKPOINT_MS = 50.0
-SEARCH_MECH_EVERY = 1000   # M, MR searches: mechanics every 1000 steps (20 ms); electrics unchanged
+# M, MR searches, across strips and dt/2 runs: the mechanics every 50 steps (1 ms, the pipelines' own step;
+# the electrics do not depend on it with strain_source cell). At full size the implicit DEM's Newton does not
+# converge with 1000 (20 ms): the S1 run of M's search stopped at 100-120 ms (2026-12-24).
+SEARCH_MECH_EVERY = 50
 
 # The sizes: full is the study's; quick the same pipelines on a small tissue for a short time.
 SIZES = {
@@ -174,7 +177,7 @@ def fc_args(a, case, t_s2):
 def case_plan(a, case, t_s2, region):
     """(pipeline, main sets, across sets) of a case with S2 at t_s2 on region."""
     pipe, main, across = fc.plan(fc_args(a, case, t_s2), case)
-    if case in fc.EM:   # the implicit DEM's cheap setting: mechanics every 20 ms, electrics the same bits
+    if case in fc.EM:   # the implicit DEM's step for the runs that only need the electrics (SEARCH_MECH_EVERY)
         across = [s for s in across if s not in fc.COARSE_DEM] + [f"stages.mechanics.every_steps={SEARCH_MECH_EVERY}"]
     main = [s for s in main if not s.startswith("output.snapshot_every_ms=")]
     main += [f"stimuli.1.region={fc.flow(region)}", f"output.snapshot_every_ms={SNAPSHOT_MS:g}",
