@@ -12,9 +12,9 @@ long runs at most one segment):
   s2        cardem.s2_search on the case's pipeline at the study's size (resumable:
             --dir DIR/CASE/s2_rK), over the S2 time window of SEARCH and the regions of
             REGIONS (fractions of the tissue), the first region with a sustained spiral
-            winning; M and MR search with the mechanics stepping every 20 ms, which
-            leaves the electrics bit for bit the same (strain_source cell; ctest
-            dem_electrics), so a trial costs about what E's does. Result: s2.json.
+            winning; M and MR search with the mechanics on their own 1 ms step
+            (SEARCH_MECH_EVERY: a longer one does not converge at full size).
+            Result: s2.json.
   run       the case's pipeline (four_cases.plan: probes 1-5 with V (and SL) every step,
             activation from t = 0 and from S2, snapshots of V (M, MR: and x, y, strain,
             fibre_strain) every SNAPSHOT_MS) with the S2 found, in segments of --segment-ms
