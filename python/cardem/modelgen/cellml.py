@@ -30,6 +30,7 @@ import re
 from lxml import etree
 
 from ..cli import UserError
+from .syntax import RESERVED as FORMAT_RESERVED
 from .units import parse_unit
 
 NS = {"c10": "http://www.cellml.org/cellml/1.0#", "c11": "http://www.cellml.org/cellml/1.1#",
@@ -44,10 +45,8 @@ PREFIX = {"femto": "f", "pico": "p", "nano": "n", "micro": "u", "milli": "m", "c
           "-15": "f", "-12": "p", "-9": "n", "-6": "u", "-3": "m", "-2": "c", "3": "k"}
 FUNCS = {"exp": "exp", "ln": "log", "abs": "abs", "floor": "floor", "sin": "sin", "cos": "cos", "tanh": "tanh"}
 RELS = {"lt": "<", "gt": ">", "leq": "<=", "geq": ">=", "eq": "==", "neq": "!="}
-RESERVED = {"model", "version", "summary", "reference", "param", "const", "state", "membrane", "input", "output",
-            "in", "steady", "optional", "euler", "exp", "expm1", "log", "log10", "log1p", "sqrt", "abs", "sin", "cos",
-            "tanh", "floor", "pow", "min", "max", "if", "t", "dot", "and", "or", "not", "I_stim", "I_gap", "Cm_pF",
-            "Vm", "Cm"}
+# the format's reserved words, and the names the import itself adds to a model
+RESERVED = FORMAT_RESERVED | {"I_stim", "I_gap", "Cm_pF", "Vm", "Cm"}
 
 
 class CellMLError(UserError):
